@@ -29,7 +29,7 @@ from orchestrator.checkpoint import CheckpointError  # noqa: E402
 from orchestrator.conditions import Condition, ConditionError, FirstTrue  # noqa: E402
 from orchestrator.master import STATUS, FMUError, Master, NonFiniteOutput  # noqa: E402
 from orchestrator.recorder import CsvRecorder, RecorderError  # noqa: E402
-from orchestrator.ssp import NS, SSPError, fmu_variables, load, one_line  # noqa: E402
+from orchestrator.ssp import NS, SSPError, apply_overrides, fmu_variables, load, one_line  # noqa: E402
 
 RUN_ANNOTATION = "org.eddybrake.run"
 EB_NS = "https://eddybrake.org/SSP/RunAnnotations"
@@ -58,6 +58,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="stop with exit status 3 when EXPR holds, e.g. 'controller.distance_m < 5' (repeatable)")
     p.add_argument("--warn-if", action="append", default=[], metavar="EXPR",
                    help="warn (stderr and summary.json) the first time EXPR holds; the run goes on (repeatable)")
+    p.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                   help="override a parameter of the SSP, in the FMU variable's unit, e.g. "
+                        "'controller.tau_m1=25' (repeatable; highest precedence)")
     p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
     p.add_argument("--output-interval", type=float, help="recording interval [s] (default: every step)")
     p.add_argument("--output-dir", default=None, help="results folder (default: results/<system name>)")
@@ -193,6 +196,7 @@ def prepare(args: argparse.Namespace) -> Plan:
         ssp_path = args.ssp
     try:
         structure = load(ssp_path, allow_unknown_parameters=args.allow_unknown_parameters)
+        apply_overrides(structure, getattr(args, "set", None) or [])
         case_conds, summary_keys, case_interval = case_annotation(structure)
     except SSPError as exc:
         raise InputError(str(exc)) from None

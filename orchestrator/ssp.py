@@ -557,6 +557,33 @@ def _connection(c, components, units, where) -> Connection:
     return Connection(se, sc, ee, ec, factor, offset)
 
 
+def apply_overrides(structure: SystemStructure, assignments: list[str]) -> None:
+    """Set parameters from ``COMPONENT.VARIABLE=VALUE`` strings (``run.py --set``), on top of
+    every parameter binding of the SSP (highest precedence).  The value is in the FMU variable's
+    own unit (``modelDescription.xml``); SSPError names the assignment if the component or the
+    variable does not exist, cannot be set before the run, or the value is not of its type."""
+    for text in assignments:
+        where = f"--set {text}"
+        name, eq, raw = text.partition("=")
+        comp_name, dot, var = name.strip().partition(".")
+        if not eq or not dot or not var:
+            raise SSPError(f"{where}: expected COMPONENT.VARIABLE=VALUE, e.g. "
+                           "controller.tau_m1=25")
+        comp = structure.components.get(comp_name)
+        if comp is None:
+            raise SSPError(f"{where}: no component '{comp_name}' (components: "
+                           f"{', '.join(structure.components)})")
+        v = fmu_variables(comp.fmu_path)[0].get(var)
+        if v is None:
+            raise SSPError(f"{where}: component '{comp_name}' (FMU '{comp.source}') has no variable '{var}'")
+        if v.variability == "constant" or (v.causality not in ("parameter", "input")
+                                           and v.initial not in ("exact", "approx")):
+            raise SSPError(f"{where}: '{var}' of '{comp_name}' cannot be set (causality {v.causality}, "
+                           f"variability {v.variability})")
+        value = _read_value("Integer" if v.type == "Enumeration" else v.type, raw.strip(), where)
+        comp.parameters[var] = Parameter(var, v.type, value, v.unit, where)
+
+
 def check_against_fmus(structure: SystemStructure, allow_unknown_parameters: bool = False) -> None:
     """Check connectors and parameters against each FMU's modelDescription.xml."""
     where = str(structure.ssd_path)

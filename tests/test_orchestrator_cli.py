@@ -98,6 +98,32 @@ def test_stop_time_step_and_output_interval(fmus, tmp_path):
     assert s["sim_time_s"] == pytest.approx(0.5, rel=1e-12)
 
 
+def test_set_overrides_a_parameter_of_the_ssp(fmus, tmp_path):
+    """--set src.rate=2.5 beats the SSV's 1 m/s: the ramp is 2.5 m/s * t (the known signal)."""
+    folder = make_case("oscillator", tmp_path, fmus)
+    out = tmp_path / "out"
+    r = run(folder, "--stop-time", 0.5, "--step", 0.05, "--set", "src.rate=2.5", "--quiet", "--no-plots",
+            "--output-dir", out)
+    assert r.returncode == 0, r.stderr
+    data = read_csv(out / "results.csv")
+    np.testing.assert_allclose(data["src.ramp"], 2.5 * data["time"], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("assignment, message", [
+    ("src.rate", "expected COMPONENT.VARIABLE=VALUE"),
+    ("nosuch.rate=1", "no component 'nosuch'"),
+    ("src.nosuch=1", "has no variable 'nosuch'"),
+    ("src.rate=fast", "value must be a number"),
+    ("src.ramp=1", "cannot be set (causality output"),
+])
+def test_bad_set_gives_one_line(fmus, tmp_path, assignment, message):
+    r = run(make_case("oscillator", tmp_path, fmus), "--set", assignment, "--quiet", "--no-plots",
+            "--output-dir", tmp_path / "out")
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: --set {assignment}: ") and message in lines[0], r.stderr
+
+
 def test_default_output_interval_is_every_step(fmus, tmp_path):
     """No eb:Output annotation and no --output-interval: one row per step (gain chain)."""
     out = tmp_path / "out"
