@@ -77,13 +77,21 @@ class _Slave:
         self._get, self._set, self._do = f["fmi2GetReal"], f["fmi2SetReal"], f["fmi2DoStep"]
         self.in_vr = self.in_buf = self.out_vr = self.out_buf = None
         self.n_in = self.n_out = 0
+        self.n_in_step = self.n_out_step = 0   # the leading entries transferred at every step
 
     def vr(self, var: str) -> int:
         return self.vars[var].valueReference
 
-    def set_io(self, inputs: list[str], outputs: list[str], recorded: list[str]) -> None:
-        """``outputs`` are read after every step, ``recorded`` (the rest) only when recording."""
+    def set_io(self, inputs: list[str], outputs: list[str], recorded: list[str],
+               n_in_step: int | None = None, n_out_step: int | None = None) -> None:
+        """``outputs`` are read after every step, ``recorded`` (the rest) only when recording.
+
+        Only the first ``n_in_step`` inputs and ``n_out_step`` outputs are transferred at every
+        step; the rest come from and go to parameters (values fixed after initialisation) and
+        are transferred during initialisation only."""
         self.n_in, self.n_out, self.n_rec = len(inputs), len(outputs), len(recorded)
+        self.n_in_step = self.n_in if n_in_step is None else n_in_step
+        self.n_out_step = self.n_out if n_out_step is None else n_out_step
         self.in_vr = (fmi2ValueReference * self.n_in)(*[self.vr(v) for v in inputs])
         self.in_buf = (fmi2Real * self.n_in)()
         self.out_vr = (fmi2ValueReference * self.n_out)(*[self.vr(v) for v in outputs])
@@ -194,18 +202,32 @@ class Master:
         s = self.structure
         ins: dict[str, list[str]] = {n: [] for n in s.components}
         outs: dict[str, list[str]] = {n: [] for n in s.components}
+        # connections from parameters and calculated parameters (variability constant, fixed or
+        # tunable: this master never changes a parameter during the run) carry one value for the
+        # whole run: transferred during initialisation only, after the per-step ones in the lists
+        fixed_ins = {n: [] for n in s.components}
+        fixed_outs = {n: [] for n in s.components}
         for c in s.connections:
-            if c.end_connector in ins[c.end_element]:
+            if c.end_connector in ins[c.end_element] + fixed_ins[c.end_element]:
                 raise ValueError(f"input '{c.end_element}.{c.end_connector}' is connected twice")
-            ins[c.end_element].append(c.end_connector)
-            if c.start_connector not in outs[c.start_element]:
-                outs[c.start_element].append(c.start_connector)
+            fixed = self.slaves[c.start_element].vars[c.start_connector].variability in (
+                "constant", "fixed", "tunable")
+            (fixed_ins if fixed else ins)[c.end_element].append(c.end_connector)
+            if c.start_connector not in outs[c.start_element] + fixed_outs[c.start_element]:
+                (fixed_outs if fixed else outs)[c.start_element].append(c.start_connector)
         for full in self.watch:
             comp, _, var = full.partition(".")
             if comp not in self.slaves or var not in self.slaves[comp].vars:
                 raise ValueError(f"unknown variable '{full}'")
+            if var in fixed_outs[comp]:
+                fixed_outs[comp].remove(var)
             if var not in outs[comp]:
                 outs[comp].append(var)
+        n_in_step = {n: len(ins[n]) for n in s.components}
+        n_out_step = {n: len(outs[n]) for n in s.components}
+        for n in s.components:
+            ins[n] += fixed_ins[n]
+            outs[n] += fixed_outs[n]
         if self.record is None:
             self.record = [f"{n}.{v.name}" for n, sl in self.slaves.items()
                            for v in sl.md.modelVariables if v.causality == "output" and v.type == "Real"]
@@ -220,7 +242,7 @@ class Master:
             for v in ins[n] + outs[n] + recs[n]:
                 if sl.vars[v].type != "Real":
                     raise ValueError(f"'{n}.{v}': only Real connections are supported, this is {sl.vars[v].type}")
-            sl.set_io(ins[n], outs[n], recs[n])
+            sl.set_io(ins[n], outs[n], recs[n], n_in_step[n], n_out_step[n])
             sl.inputs, sl.outputs, sl.recorded = ins[n], outs[n], recs[n]
         self.routes = {n: [] for n in s.components}
         for c in s.connections:
@@ -247,6 +269,8 @@ class Master:
                 if r.factor != 1.0 or r.offset != 0.0:
                     sl.conversions.append((r.dst_i, r.factor, r.offset))
             sl.plan = plan
+            sl.plan_step = plan[:sl.n_in_step]
+            sl.conversions_step = [cv for cv in sl.conversions if cv[0] < sl.n_in_step]
         self._out_lists = [[0.0] * sl.n_out for sl in self.slaves.values()]
 
     def apply_parameters(self) -> None:
@@ -289,9 +313,9 @@ class Master:
         # propagate connections until the values settle (as many passes as components)
         for _ in range(len(self.slaves)):
             for name in self.order:
-                self._read(name, "fmi2GetReal (initialization)", self.time)
+                self._read(name, "fmi2GetReal (initialization)", self.time, every=True)
             for name in self.order:
-                self._write(name, "fmi2SetReal (initialization)")
+                self._write(name, "fmi2SetReal (initialization)", every=True)
         for name, sl in self.slaves.items():
             try:
                 sl.fmu.exitInitializationMode()
@@ -299,15 +323,17 @@ class Master:
                 raise FMUError(name, "fmi2ExitInitializationMode", self.time, 3,
                                sl.detail()) from None
         for name in self.order:
-            self._read(name, "fmi2GetReal", self.time)
+            self._read(name, "fmi2GetReal", self.time, every=True)
 
     # --- stepping ------------------------------------------------------------------------------
 
-    def _read(self, name: str, what: str, t: float) -> None:
-        """Outputs of ``name`` into its buffer and its list (``t``: their time, for messages)."""
+    def _read(self, name: str, what: str, t: float, every: bool = False) -> None:
+        """Outputs of ``name`` into its buffer and its list (``t``: their time, for messages):
+        those that change during the run, or ``every`` one (initialisation)."""
         sl = self.slaves[name]
-        if sl.n_out:
-            sl.check(sl._get(sl.fmu.component, sl.out_vr, sl.n_out, sl.out_buf), what, t)
+        n = sl.n_out if every else sl.n_out_step
+        if n:
+            sl.check(sl._get(sl.fmu.component, sl.out_vr, n, sl.out_buf), what, t)
             values = sl.out_buf[:]                 # one C-level copy into a list
             if self.check_finite:
                 total = sum(values)                # NaN or inf anywhere makes the sum non-finite
@@ -317,15 +343,18 @@ class Master:
                             raise NonFiniteOutput(name, sl.outputs[i], t, v)
             self._out_lists[sl.index] = values
 
-    def _write(self, name: str, what: str) -> None:
+    def _write(self, name: str, what: str, every: bool = False) -> None:
+        """Inputs of ``name`` from the output lists: those fed from outputs that change during
+        the run, or ``every`` one (initialisation)."""
         sl = self.slaves[name]
-        if sl.n_in:
+        n = sl.n_in if every else sl.n_in_step
+        if n:
             lists = self._out_lists
-            values = [lists[j][i] for j, i in sl.plan]
-            for di, k, o in sl.conversions:        # unit conversions and linear transformations
-                values[di] = k * values[di] + o
-            sl.in_buf[:] = values
-            sl.check(sl._set(sl.fmu.component, sl.in_vr, sl.n_in, sl.in_buf), what, self.time)
+            values = [lists[j][i] for j, i in (sl.plan if every else sl.plan_step)]
+            for di, k, o in (sl.conversions if every else sl.conversions_step):
+                values[di] = k * values[di] + o    # unit conversions and linear transformations
+            sl.in_buf[:n] = values
+            sl.check(sl._set(sl.fmu.component, sl.in_vr, n, sl.in_buf), what, self.time)
 
     def do_step(self) -> None:
         """Advance every component by one macro step.

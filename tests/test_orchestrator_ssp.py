@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -326,3 +327,33 @@ def test_bad_container(tmp_path, content, message):
     with pytest.raises(SSPError) as err:
         load(path)
     assert str(err.value) == f"{path}: {message}"
+
+
+# ------------------------------------------------- connections from parameters: set once, held
+def test_parameter_sources_are_transferred_once_and_held():
+    """In ssp/ariane4.ssp twelve connections start at calculated parameters of the chaser (coil
+    radius, ampere-turns, mass, inertia: variability fixed).  The master transfers them during
+    initialisation only (FMI 2.0: an input keeps its value until it is set again); after steps,
+    every such input of the controller and the target still equals its source, read from the
+    FMUs themselves, and the per-step transfers leave them out."""
+    ssp = Path(__file__).resolve().parents[1] / "ssp" / "ariane4.ssp"
+    if not ssp.is_file():
+        pytest.skip("ssp/ariane4.ssp not built (make ssp)")
+    s = load(ssp)
+    master = Master(s, step_size=s.step_size, start_time=s.start_time)
+    try:
+        master.initialize(stop_time=s.stop_time)
+        for _ in range(20):
+            master.do_step()
+        fixed = [c for c in s.connections
+                 if master.slaves[c.start_element].vars[c.start_connector].variability == "fixed"]
+        assert len(fixed) == 12
+        for c in fixed:
+            src, dst = master.slaves[c.start_element], master.slaves[c.end_element]
+            value = src.fmu.getReal([src.vr(c.start_connector)])[0]
+            assert dst.fmu.getReal([dst.vr(c.end_connector)])[0] == c.factor * value + c.offset
+            assert dst.inputs.index(c.end_connector) >= dst.n_in_step
+        ctrl = master.slaves["controller"]
+        assert ctrl.n_in - ctrl.n_in_step == sum(c.end_element == "controller" for c in fixed)
+    finally:
+        master.terminate()
