@@ -456,6 +456,45 @@ def test_exception_in_step_becomes_error_in_python(tmp_path):
     assert [m.msg for m in slave.log_queue][-1] == f"py: doStep at t={H!r} s: ValueError: core says no"
 
 
+def test_compiled_value_transfer_matches_pythonfmu_generic_access(tmp_path):
+    """fmu_common compiles one get/set function per value-reference list a host repeats.  Truth:
+    pythonfmu's own generic access (one getter/setter closure per variable, the path the base
+    class falls back to).  Random lists of scalars and vector components, every list twice
+    (compiled, then cached), the 65th new list past the cache bound, and a list holding a
+    parameter (served by the checked generic setter) all agree."""
+    import random
+    from pythonfmu import Fmi2Slave
+    sys.path.insert(0, str(FIXTURES))
+    try:
+        import example_oscillator
+        slave = example_oscillator.ExampleOscillator(instance_name="py", resources=str(tmp_path))
+    finally:
+        sys.path.remove(str(FIXTURES))
+        sys.modules.pop("example_oscillator", None)
+    slave.setup_experiment(0.0)
+    slave.enter_initialization_mode()
+    slave.exit_initialization_mode()
+    slave.do_step(0.0, H)
+    vrs = {v.name: v.value_reference for v in slave.vars.values()}
+    outputs = [vr for n, vr in vrs.items() if n.split(".")[0] in ("r", "v", "energy")]
+    inputs = [vrs[f"F.{c}"] for c in "xyz"]
+    rng = random.Random(7)
+    seen = set()
+    for trial in range(80):                     # more lists than the cache holds (64)
+        picks = rng.sample(outputs + inputs, rng.randint(1, len(outputs) + len(inputs)))
+        seen.add(tuple(picks))
+        for _ in range(2):
+            assert slave.get_real(picks) == Fmi2Slave.get_real(slave, picks)
+        ins = rng.sample(inputs, rng.randint(1, 3))
+        values = [rng.uniform(-5, 5) for _ in ins]
+        slave.set_real(ins, values)
+        assert Fmi2Slave.get_real(slave, ins) == values
+    assert len(seen) > slave._MAX_COMPILED and len(slave._getters) == slave._MAX_COMPILED
+    mass = vrs["mass"]
+    slave.set_real([inputs[0], mass], [1.5, 3.0])       # a parameter: the checked setter
+    assert Fmi2Slave.get_real(slave, [inputs[0], mass]) == [1.5, 3.0]
+
+
 # ------------------------------------------------------------------------------- state
 def _drive(s, t0, n, log):
     """n steps from t0 with time-varying inputs; append (r, v) after each step to log."""

@@ -187,6 +187,7 @@ class FmuSlave(Fmi2Slave):
         self._error_reported_in_step = False
         self._real_slots: dict[str, tuple[str, int, str]] = {}   # FMI name -> (attribute, index, causality)
         self._vr_get = self._vr_set_input = None                # vr tables, built on first use
+        self._getters, self._setters = {}, {}                    # compiled per vr list (see below)
         self._inputs_set = False                                 # an input was set since the last step
         self._lazy_stale = True                                  # lazy outputs need a refresh
         self._lazy_vrs: set = set()
@@ -442,17 +443,31 @@ class FmuSlave(Fmi2Slave):
                 self.refresh_lazy_outputs()
             except Exception as exc:
                 self.fail(f"computing {', '.join(self.lazy_outputs)}: {type(exc).__name__}: {exc}")
-        d = self.__dict__
-        try:
-            return [d[n] if i < 0 else d[n][i] for n, i in map(self._vr_get.__getitem__, vrs)]
-        except KeyError:
-            return super().get_real(vrs)
+        key = tuple(vrs)
+        getter = self._getters.get(key)
+        if getter is None:
+            getter = self._compile_transfer(key, self._vr_get, self._getters, setter=False)
+            if getter is None:
+                d = self.__dict__
+                try:
+                    return [d[n] if i < 0 else d[n][i] for n, i in map(self._vr_get.__getitem__, vrs)]
+                except KeyError:
+                    return super().get_real(vrs)
+        return getter(self.__dict__)
 
     def set_real(self, vrs, values):
         """fmi2SetReal: inputs are stored directly and checked before the next doStep
         (:meth:`_check_inputs_fast`); parameters go through the checked setters."""
         if self._vr_get is None:
             self._build_vr_tables()
+        key = tuple(vrs)
+        setter = self._setters.get(key)
+        if setter is None:
+            setter = self._compile_transfer(key, self._vr_set_input, self._setters, setter=True)
+        if setter is not None:
+            setter(self.__dict__, values)
+            self._inputs_set = True
+            return
         d, table = self.__dict__, self._vr_set_input
         rest_vrs, rest_values = [], []
         for vr, value in zip(vrs, values):
@@ -467,6 +482,33 @@ class FmuSlave(Fmi2Slave):
         self._inputs_set = True
         if rest_vrs:
             super().set_real(rest_vrs, rest_values)
+
+    #: at most this many compiled value-reference lists are kept per direction (a host that asks
+    #: for ever new lists, e.g. one variable at a time, is served by the generic loop beyond it)
+    _MAX_COMPILED = 64
+
+    @classmethod
+    def _compile_transfer(cls, vrs: tuple, table: dict, cache: dict, setter: bool):
+        """A function moving the values of the value references ``vrs`` between the slave's
+        attributes and a list, compiled once per list a host uses (hosts repeat the same list
+        at every step; a list comprehension over the table costs ~3x more per value):
+        ``getter(d) -> [d['r_N'][0], d['mass'], ...]`` or ``setter(d, v)`` storing
+        ``float(v[k])``.  ``None`` when a value reference is not in ``table`` (the generic
+        path then serves the call, with its checks and messages) or the cache is full."""
+        if len(cache) >= cls._MAX_COMPILED or any(vr not in table for vr in vrs):
+            return None
+        # the names are the slave's own attribute names; repr() quotes them safely
+        items = [f"d[{table[vr][0]!r}]" + ("" if table[vr][1] < 0 else f"[{table[vr][1]}]")
+                 for vr in vrs]
+        if setter:
+            body = "".join(f"\n    {it} = float(v[{k}])" for k, it in enumerate(items)) or "\n    pass"
+            source = f"def transfer(d, v):{body}"
+        else:
+            source = f"def transfer(d):\n    return [{', '.join(items)}]"
+        namespace: dict = {}
+        exec(compile(source, f"<{cls.__name__} value transfer>", "exec"), {"float": float}, namespace)
+        cache[vrs] = namespace["transfer"]
+        return namespace["transfer"]
 
     def _check_inputs_fast(self) -> bool:
         """All inputs finite (one ``isfinite`` of their sum; the per-variable check with its
