@@ -129,12 +129,9 @@ class ChaserBody(FmuSlave):
         s = m.state
         self.r_CN_N, self.v_CN_N, self.omega_CN_C = s[0:3], s[3:6], s[10:13]
         self.q_CN_w, self.q_CN_x, self.q_CN_y, self.q_CN_z = s[6:10]
-        self.omega_CN_N = m.omega_CN_N()
         self.omega_norm_deg_s = norm(s[10:13]) * DEG
-        self.coil_centre_N = m.coil_centre_N()
-        self.coil_velocity_N = m.coil_velocity_N()
-        self.coil_axis_N = m.coil_axis_N()
-        self.coil_moment_N = m.coil_moment_N()
+        (self.coil_centre_N, self.coil_velocity_N, self.coil_axis_N, self.omega_CN_N,
+         self.coil_moment_N) = m.coil_outputs()
 
     def refresh_lazy_outputs(self):
         s = self.model.state

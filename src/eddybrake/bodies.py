@@ -72,7 +72,7 @@ import math
 
 from . import orbit, rigid_body
 from .coil import dipole_field_and_jacobian, loop_field_and_jacobian, loop_moment
-from .vec import Mat3, Vec3, cross, quat_rotate, quat_rotate_inv, unit
+from .vec import Mat3, Vec3, unit
 
 #: Earth-field models of :class:`TargetModel`
 EARTH_FIELDS = ("off", "dipole", "igrf")
@@ -459,17 +459,47 @@ class ChaserModel:
         self.F_tc_N, self.T_tc_N = tuple(F_tc_N), tuple(T_tc_N)
 
     def loads(self, t: float, s) -> tuple[Vec3, Vec3]:
-        r = (s[0], s[1], s[2])
-        q = (s[6], s[7], s[8], s[9])
+        """Force (ECI) and torque (chaser axes) at an RK4 stage.
+
+        .. math::
+            \vec F = m_c \vec g(\vec r) + \vec F_{man} + \vec F_{tc}, \qquad
+            \vec T_C = \mathbf R^T\left(\vec T_{tc} + (\mathbf R \vec l_C) \times \vec F_{tc}\right)
+                       + \vec T_{man,C}
+
+        gravity seed 000 eq (22); the target's reaction (force through the coil centre, torque
+        about it) moved to the COG with the lever :math:`\vec l_C` of the coil (eq 9).  Second
+        hot path of the co-simulation (four calls per step): the attitude matrix is formed once
+        and the rotations are written out (``tests/test_bodies.py`` checks it against numpy and
+        scipy).
+        """
+        rx, ry, rz = s[0], s[1], s[2]
+        qw, qx, qy, qz = s[6], s[7], s[8], s[9]
         m = self.mass_kg
-        F_tc, Fm = self.F_tc_N, self.F_man_N
-        g = orbit.gravity_acceleration(r, self.mu) if self.mu > 0.0 else (0.0, 0.0, 0.0)
-        force = (m * g[0] + Fm[0] + F_tc[0], m * g[1] + Fm[1] + F_tc[1], m * g[2] + Fm[2] + F_tc[2])
-        lxF = cross(quat_rotate(q, self.coil_offset_C), F_tc)   # (coil centre - COG) x F
-        T_N = (self.T_tc_N[0] + lxF[0], self.T_tc_N[1] + lxF[1], self.T_tc_N[2] + lxF[2])
-        T_C = quat_rotate_inv(q, T_N)
-        Tm = self.T_man_C
-        return force, (T_C[0] + Tm[0], T_C[1] + Tm[1], T_C[2] + Tm[2])
+        F_tc, Fm, T_tc, Tm = self.F_tc_N, self.F_man_N, self.T_tc_N, self.T_man_C
+        fx, fy, fz = Fm[0] + F_tc[0], Fm[1] + F_tc[1], Fm[2] + F_tc[2]
+        if self.mu > 0.0:
+            r2 = rx * rx + ry * ry + rz * rz
+            k = -self.mu * m / (r2 * math.sqrt(r2))
+            fx += k * rx; fy += k * ry; fz += k * rz  # noqa: E702
+        # dcm_NC (C -> N components) of the unit quaternion, as vec.quat_to_dcm
+        xx, yy, zz = qx * qx, qy * qy, qz * qz
+        xy, xz, yz = qx * qy, qx * qz, qy * qz
+        wx_, wy_, wz_ = qw * qx, qw * qy, qw * qz
+        a00 = 1.0 - 2.0 * (yy + zz); a01 = 2.0 * (xy - wz_); a02 = 2.0 * (xz + wy_)  # noqa: E702
+        a10 = 2.0 * (xy + wz_); a11 = 1.0 - 2.0 * (xx + zz); a12 = 2.0 * (yz - wx_)  # noqa: E702
+        a20 = 2.0 * (xz - wy_); a21 = 2.0 * (yz + wx_); a22 = 1.0 - 2.0 * (xx + yy)  # noqa: E702
+        tx, ty, tz = T_tc[0], T_tc[1], T_tc[2]
+        o = self.coil_offset_C
+        if o[0] != 0.0 or o[1] != 0.0 or o[2] != 0.0:      # (coil centre - COG) x F_tc, in N
+            lx = a00 * o[0] + a01 * o[1] + a02 * o[2]
+            ly = a10 * o[0] + a11 * o[1] + a12 * o[2]
+            lz = a20 * o[0] + a21 * o[1] + a22 * o[2]
+            tx += ly * F_tc[2] - lz * F_tc[1]
+            ty += lz * F_tc[0] - lx * F_tc[2]
+            tz += lx * F_tc[1] - ly * F_tc[0]
+        return (fx, fy, fz), (a00 * tx + a10 * ty + a20 * tz + Tm[0],    # R^T T_N + T_man
+                              a01 * tx + a11 * ty + a21 * tz + Tm[1],
+                              a02 * tx + a12 * ty + a22 * tz + Tm[2])
 
     def step(self, t: float, h: float) -> None:
         n = substeps(h, self.internal_step_s)
@@ -480,29 +510,51 @@ class ChaserModel:
                                     self.inertia_inv_C, self.loads)
         self.state = s
 
-    # --- coil outputs -----------------------------------------------------------------------
+    # --- coil outputs (all from :meth:`coil_outputs`, one attitude matrix) -------------------
     def coil_centre_N(self) -> Vec3:
-        s = self.state
-        lever = quat_rotate((s[6], s[7], s[8], s[9]), self.coil_offset_C)
-        return (s[0] + lever[0], s[1] + lever[1], s[2] + lever[2])
+        """Coil centre: r_C + R l_C [m], ECI."""
+        return self.coil_outputs()[0]
 
     def coil_velocity_N(self) -> Vec3:
         """Velocity of the coil centre: v_C + omega x lever [m/s], ECI."""
-        s = self.state
-        q = (s[6], s[7], s[8], s[9])
-        wl = cross(quat_rotate(q, (s[10], s[11], s[12])), quat_rotate(q, self.coil_offset_C))
-        return (s[3] + wl[0], s[4] + wl[1], s[5] + wl[2])
+        return self.coil_outputs()[1]
 
     def coil_axis_N(self) -> Vec3:
-        s = self.state
-        return quat_rotate((s[6], s[7], s[8], s[9]), self.coil_axis_C)
+        return self.coil_outputs()[2]
 
     def omega_CN_N(self) -> Vec3:
-        s = self.state
-        return quat_rotate((s[6], s[7], s[8], s[9]), (s[10], s[11], s[12]))
+        return self.coil_outputs()[3]
 
     def coil_moment_N(self) -> Vec3:
-        return loop_moment(self.coil_turns, self.coil_current_A, self.coil_radius_m, self.coil_axis_N())
+        return self.coil_outputs()[4]
+
+    def coil_outputs(self) -> tuple[Vec3, Vec3, Vec3, Vec3, Vec3]:
+        """``(coil_centre_N, coil_velocity_N, coil_axis_N, omega_CN_N, coil_moment_N)`` of the
+        current state in one pass (one attitude matrix instead of six quaternion rotations):
+        what the chaser FMU publishes after every step."""
+        s = self.state
+        qw, qx, qy, qz = s[6], s[7], s[8], s[9]
+        xx, yy, zz = qx * qx, qy * qy, qz * qz
+        xy, xz, yz = qx * qy, qx * qz, qy * qz
+        wx_, wy_, wz_ = qw * qx, qw * qy, qw * qz
+        a00 = 1.0 - 2.0 * (yy + zz); a01 = 2.0 * (xy - wz_); a02 = 2.0 * (xz + wy_)  # noqa: E702
+        a10 = 2.0 * (xy + wz_); a11 = 1.0 - 2.0 * (xx + zz); a12 = 2.0 * (yz - wx_)  # noqa: E702
+        a20 = 2.0 * (xz - wy_); a21 = 2.0 * (yz + wx_); a22 = 1.0 - 2.0 * (xx + yy)  # noqa: E702
+        o, n = self.coil_offset_C, self.coil_axis_C
+        lx = a00 * o[0] + a01 * o[1] + a02 * o[2]
+        ly = a10 * o[0] + a11 * o[1] + a12 * o[2]
+        lz = a20 * o[0] + a21 * o[1] + a22 * o[2]
+        w0, w1, w2 = s[10], s[11], s[12]
+        wx = a00 * w0 + a01 * w1 + a02 * w2
+        wy = a10 * w0 + a11 * w1 + a12 * w2
+        wz = a20 * w0 + a21 * w1 + a22 * w2
+        axis = (a00 * n[0] + a01 * n[1] + a02 * n[2],
+                a10 * n[0] + a11 * n[1] + a12 * n[2],
+                a20 * n[0] + a21 * n[1] + a22 * n[2])
+        centre = (s[0] + lx, s[1] + ly, s[2] + lz)
+        velocity = (s[3] + wy * lz - wz * ly, s[4] + wz * lx - wx * lz, s[5] + wx * ly - wy * lx)
+        moment = loop_moment(self.coil_turns, self.coil_current_A, self.coil_radius_m, axis)
+        return centre, velocity, axis, (wx, wy, wz), moment
 
 
 def osculating_aei(r_N: Vec3, v_N: Vec3, mu: float) -> tuple[float, float, float]:
