@@ -1,0 +1,154 @@
+"""ssp/ariane4.ssp under co-simulation engines we did not write, compared with our master.
+
+Engines (each in its own Python process, ``tools.engines.run_isolated``): libcosim (Open
+Simulation Platform, PyPI ``libcosimpy``), ecos (PyPI ``ecospy``), ``fmpy.ssp.simulate_ssp``,
+and our ``orchestrator.master.Master`` with the Jacobi and the Gauss-Seidel scheme.  600 s at the
+SSD's step h = 1 s (OSP ``FixedStepAlgorithm baseStepSize``), values compared after every step.
+
+What each engine ignores of the SSP, and what the adapter does about it as a user would
+(``tools/engines.py``): libcosim refuses connections that start at a ``calculatedParameter``
+(the chaser's mass, inertia, coil axis, ampere-turns, loop radius): they are dropped and their
+constant values set as initial values of the receiving inputs; ecos applies a parameter set only
+when ``init()`` names it and each component binds its own set: the .ssv values are set
+explicitly; fmpy.ssp ignores parameter bindings (the .ssv values go in its ``parameter_set``),
+starts connections at 0 (set from the initial outputs instead) and labels each row with the
+start time of its step (shifted).  Each adapter reads every .ssv parameter back from the engine
+after the run: 75 values, all equal to the files, or the run fails.
+
+Tolerances, derived from the coupling schemes:
+
+* **Jacobi engines vs our Jacobi: bitwise equal (tolerance 0).**  libcosim's and ecos's
+  fixed-step algorithms and fmpy.ssp are Jacobi schemes, like ``Master(algorithm="jacobi")``:
+  every FMU gets the outputs at t of the others, then all step.  The FMUs are deterministic
+  (the controller's inaccuracy draws come from its own seeded generator), every engine starts
+  the inputs at the initial outputs and passes the same doubles (the .ssv decimal strings parsed
+  by correctly rounded conversions, no unit conversion: our SSP needs none, ``read_ssp`` checks
+  it).  Same calls with the same arguments give the same results; any difference at all means
+  an engine applied a parameter, a connection or the initial values differently.
+* **Our Gauss-Seidel vs a Jacobi engine: |y_GS - y_J| <= 2 max_k |y_J(t_k+1) - y_J(t_k)|.**
+  Our Gauss-Seidel order is controller, target, chaser (the SSD's order, cycle broken at the
+  first component).  Controller and target get the same inputs as in Jacobi (outputs at t); only
+  the chaser gets its inputs (F_tc, T_tc, F_man, T_man) at t + h instead of t: its input signal
+  is advanced by one step, u_GS(t) = u_J(t + h).  To first order in h the response to an input
+  advanced by h is the response advanced by h less the free response to the initial-rate
+  mismatch: delta y(t) ~ h (y'(t) - Phi(t) y'(0)), and every quantity downstream of the chaser
+  inherits it through the loop.  With a loop that does not amplify free responses
+  (|Phi y'(0)| <= max |y'|) this gives |delta y| <= 2 h max |y'|, and h max |y'| is the largest
+  one-step change of the Jacobi trajectory.  It applies to what the chaser drives: the relative
+  position r_CN_N - r_TN_N, distance_m, eps_r, eps_theta, pointing_angle_deg, F_man_N, T_man_C.
+  The target's rate changes through the lag only via the eddy torque: omega_z (symmetry axis,
+  I_xx = I_yy, so I_zz omega_z' = T_z exactly), |omega| and K (conserved in torque-free motion of
+  an axisymmetric body) follow the same bound; omega_x, omega_y also drift in precession phase
+  (proportional to the integral of delta omega_z), so they are compared bitwise only between
+  Jacobi engines.  The absolute positions r_TN_N, r_CN_N (orbital rates 7.5 km/s) are compared
+  through the relative position.
+
+ecospy needs Debian's ``libtbb12``: without it ``import ecospy`` raises OSError and the ecos
+tests are skipped with that reason, unless the environment variable CI is set (then they fail).
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from tools.engines import SCHEME, run_isolated  # noqa: E402
+
+ARIANE4 = REPO / "ssp" / "ariane4.ssp"
+STOP_TIME = 600.0
+OUTPUTS = [
+    "target.omega_TN_T.x", "target.omega_TN_T.y", "target.omega_TN_T.z", "target.omega_norm_deg_s",
+    "target.K_J", "target.r_TN_N.x", "target.r_TN_N.y", "target.r_TN_N.z",
+    "chaser.r_CN_N.x", "chaser.r_CN_N.y", "chaser.r_CN_N.z",
+    "controller.distance_m", "controller.eps_r", "controller.eps_theta", "controller.pointing_angle_deg",
+    "controller.F_man_N.x", "controller.F_man_N.y", "controller.F_man_N.z",
+    "controller.T_man_C.x", "controller.T_man_C.y", "controller.T_man_C.z",
+    "controller.chaser_mass_kg", "target.coil_ampere_turns_A",
+]
+LAGGED = ["target.omega_TN_T.z", "target.omega_norm_deg_s", "target.K_J",
+          "controller.distance_m", "controller.eps_r", "controller.eps_theta", "controller.pointing_angle_deg",
+          "controller.F_man_N.x", "controller.F_man_N.y", "controller.F_man_N.z",
+          "controller.T_man_C.x", "controller.T_man_C.y", "controller.T_man_C.z"]
+
+pytestmark = pytest.mark.skipif(not ARIANE4.is_file() and not os.environ.get("CI"),
+                                reason="ssp/ariane4.ssp not built (make ssp)")
+
+
+def _ecos_missing() -> str | None:
+    """The reason ecospy cannot be imported (libtbb12 missing: OSError), or None."""
+    proc = subprocess.run([sys.executable, "-c", "import ecospy"], capture_output=True, text=True)
+    if proc.returncode == 0:
+        return None
+    return proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else f"status {proc.returncode}"
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """Every engine's trajectories (each engine in its own process), or the skip reason."""
+    out = {}
+    for engine in ("ours-jacobi", "ours-gauss-seidel", "libcosim", "fmpy-ssp"):
+        out[engine] = run_isolated(engine, ARIANE4, OUTPUTS, STOP_TIME)
+    missing = _ecos_missing()
+    if missing is None:
+        out["ecos"] = run_isolated("ecos", ARIANE4, OUTPUTS, STOP_TIME)
+    elif os.environ.get("CI"):
+        pytest.fail(f"ecospy cannot be imported in CI (.ci/run installs libtbb12): {missing}")
+    else:
+        out["ecos"] = missing
+    return out
+
+
+def _get(runs, engine):
+    res = runs[engine]
+    if isinstance(res, str):
+        pytest.skip(f"ecospy cannot be imported (Debian libtbb12 missing?): {res}")
+    return res
+
+
+@pytest.mark.parametrize("engine", ["libcosim", "ecos", "fmpy-ssp"])
+def test_jacobi_engine_equals_our_jacobi_bitwise(runs, engine):
+    res, ours = _get(runs, engine), runs["ours-jacobi"]
+    assert SCHEME[engine] == "Jacobi"
+    assert len(res.time) == STOP_TIME
+    np.testing.assert_array_equal(res.time, ours.time)
+    # every .ssv parameter read back from the engine equals the file (75 in ariane4)
+    assert res.parameters_checked == ours.parameters_checked == 75
+    for name in OUTPUTS:
+        np.testing.assert_array_equal(res.values[name], ours.values[name], err_msg=f"{engine}: {name}")
+
+
+@pytest.mark.parametrize("engine", ["libcosim", "ecos", "fmpy-ssp"])
+def test_calculated_parameters_reach_their_inputs(runs, engine):
+    """Connections from the chaser's calculated parameters (refused by libcosim, never re-read
+    by fmpy.ssp: the adapters' workarounds) deliver the chaser's values: 1402 kg, and N I =
+    500 turns x 115 A (chaser.ssv)."""
+    res = _get(runs, engine)
+    assert np.all(res.values["controller.chaser_mass_kg"] == 1402.0)
+    assert np.all(res.values["target.coil_ampere_turns_A"] == 500.0 * 115.0)
+
+
+def _relative_position(res):
+    return np.stack([res.values[f"chaser.r_CN_N.{c}"] - res.values[f"target.r_TN_N.{c}"] for c in "xyz"])
+
+
+@pytest.mark.parametrize("engine", ["libcosim", "ecos"])
+def test_our_gauss_seidel_within_one_step_lag_of_a_jacobi_engine(runs, engine):
+    jac, gs = _get(runs, engine), runs["ours-gauss-seidel"]
+    np.testing.assert_array_equal(gs.time, jac.time)
+    checked = {name: (gs.values[name], jac.values[name]) for name in LAGGED}
+    rel_gs, rel_j = _relative_position(gs), _relative_position(jac)
+    for i, c in enumerate("xyz"):
+        checked[f"r_CN_N.{c} - r_TN_N.{c}"] = (rel_gs[i], rel_j[i])
+    for name, (y_gs, y_j) in checked.items():
+        lag_bound = 2.0 * np.max(np.abs(np.diff(y_j)))     # 2 h max|y'| (module docstring)
+        diff = np.max(np.abs(y_gs - y_j))
+        assert diff <= lag_bound, f"{name}: |GS - Jacobi| = {diff:.3g} > 2 h max|y'| = {lag_bound:.3g}"
+    # and the schemes do differ (the chaser's inputs are one step ahead in Gauss-Seidel)
+    assert np.max(np.abs(rel_gs - rel_j)) > 0.0

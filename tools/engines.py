@@ -1,0 +1,568 @@
+#!/usr/bin/env python3
+"""Run an SSP under co-simulation engines we did not write, and under ours, with the same inputs.
+
+    python tools/engines.py run ENGINE SSP --stop-time 600 [--step 1] --output target.omega_TN_T.x ...
+                                [--npz out.npz]
+    python tools/engines.py bench ENGINE SSP [--steps 3000] [--repeats 3] [--step 1]
+
+ENGINE is one of ``libcosim`` (Open Simulation Platform, PyPI ``libcosimpy``), ``ecos`` (PyPI
+``ecospy``), ``fmpy-ssp`` (``fmpy.ssp.simulate_ssp``), ``ours-jacobi``, ``ours-gauss-seidel``
+(``orchestrator.master.Master``).  From Python::
+
+    from tools.engines import run, run_isolated
+    res = run_isolated("libcosim", "ssp/ariane4.ssp", ["target.omega_TN_T.x"], stop_time=600)
+    res.time, res.values["target.omega_TN_T.x"]          # numpy arrays, t = h, 2h, ..., stop
+
+``run_isolated`` runs the engine in a fresh Python process (recommended: every engine then has
+its own copy of the FMUs' Python interpreter state, see below); ``run`` runs it in this one.
+
+Every engine reads the same SSP archive.  Where an engine does not apply part of SSP, the adapter
+does what a user of that engine would do, and says so in :data:`WORKAROUNDS`:
+
+* **libcosim** (``CosimExecution.from_ssp_file``) applies the SSD's component parameter bindings
+  (.ssv) and connections, but connects only ``output`` -> ``input``: it refuses the SSD
+  (``Cannot find variable ... causality output``) when a connection starts at a
+  ``calculatedParameter`` (our chaser publishes its mass, inertia, coil axis, ampere-turns and
+  loop radius that way).  Those values are constants fixed at initialisation, so the adapter
+  drops those connections from a copy of the SSD, runs one throw-away libcosim execution for one
+  step to read the values, and gives them to the receiving inputs as initial values
+  (``real_initial_value``) of the real execution.  Times are integer nanoseconds.
+* **ecos** (``EcosSimulation(ssp_path=...)``) reads the parameter sets of the SSD but applies one
+  of them only when ``init(parameter_set=NAME)`` names it; each of our components binds its own
+  set (``controller``, ``target``, ``chaser``), so at most one would be applied.  The adapter
+  reads the .ssv files itself and sets every value explicitly (``set_real("target::mass_kg",
+  ...)``) before ``init()``.  Connections from calculated parameters work.
+* **fmpy.ssp.simulate_ssp** ignores parameter bindings: the adapter passes the .ssv values as its
+  ``parameter_set`` argument (names ``component.variable``).  It starts every connection at 0.0
+  (our controller then refuses a chaser mass of 0 kg), reads only ``output`` connectors after a
+  step (a ``calculatedParameter`` connection would stay 0) and labels each result row with the
+  time at the *start* of the step whose results it holds.  The adapter wraps fmpy's ``do_step``
+  so that before the first step every connection (both ends) takes the initial value of its
+  start connector, and shifts the times by one step.
+
+After the first step each adapter reads back every parameter of the .ssv files from the engine
+and compares it with the file (:attr:`Run.parameters_checked`): a parameter an engine did not
+apply is an error, not a silent difference.  The adapters do not convert units: :func:`read_ssp`
+refuses an SSP whose connections or parameter values would need a unit conversion or a linear
+transformation (ours is the only engine here that does them).
+
+pythonfmu FMUs run the FMU's Python code in the host process: in a Python host (all engines
+here) the binary uses the host's interpreter, no ``LD_PRELOAD`` is needed.  All FMUs of a
+process share that interpreter and its ``sys.modules``, which is why ``run_isolated`` gives each
+engine a process of its own.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time as _time
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+
+ENGINES = ("libcosim", "ecos", "fmpy-ssp", "ours-jacobi", "ours-gauss-seidel")
+SCHEME = {"libcosim": "Jacobi", "ecos": "Jacobi", "fmpy-ssp": "Jacobi",
+          "ours-jacobi": "Jacobi", "ours-gauss-seidel": "Gauss-Seidel"}
+WORKAROUNDS = {
+    "libcosim": "connections from calculatedParameters refused: dropped, values read from a "
+                "throw-away execution and set as initial values of the inputs; times in ns",
+    "ecos": "parameter sets applied only by name (one set per init): .ssv values set "
+            "explicitly before init",
+    "fmpy-ssp": "parameter bindings ignored: .ssv values passed as parameter_set; connections "
+                "start at 0: set from the initial outputs before the first step; row times "
+                "shifted by one step",
+    "ours-jacobi": "none",
+    "ours-gauss-seidel": "none",
+}
+
+_NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+       "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+       "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations"}
+
+
+class EngineError(RuntimeError):
+    """An engine refused the SSP, failed a step or did not apply a parameter."""
+
+
+# --- a minimal SSP reader (independent of orchestrator/ssp.py) -----------------------------------
+
+@dataclass
+class Component:
+    name: str
+    fmu: Path                                    # extracted FMU file
+    kinds: dict[str, str]                        # connector name -> kind
+    parameters: dict[str, float | int | bool | str] = field(default_factory=dict)
+
+
+@dataclass
+class Ssp:
+    archive: Path                                # what was given (.ssp archive or folder)
+    folder: Path                                 # folder holding SystemStructure.ssd
+    components: dict[str, Component]
+    connections: list[tuple[str, str, str, str]]  # (start element, connector, end element, connector)
+    step_size: float | None                      # OSP FixedStepAlgorithm baseStepSize
+    start_time: float
+
+    def calculated_connections(self):
+        """Connections that start at a calculatedParameter."""
+        return [c for c in self.connections
+                if self.components[c[0]].kinds.get(c[1]) == "calculatedParameter"]
+
+
+_VALUE_TYPES = {"Real": float, "Integer": int, "Boolean": lambda s: s.strip() in ("true", "1"),
+                "String": str}
+
+
+def _parameter_set(root: ET.Element, where: str, fmu_units: dict[str, str | None]) -> dict:
+    values = {}
+    for p in root.iterfind("ssv:Parameters/ssv:Parameter", _NS):
+        (typed,) = list(p)
+        kind = typed.tag.rpartition("}")[2]
+        if kind not in _VALUE_TYPES:
+            raise ValueError(f"{where}: parameter {p.get('name')}: type {kind} not supported")
+        unit = typed.get("unit")
+        if kind == "Real" and unit is not None and unit != fmu_units.get(p.get("name"), unit):
+            raise ValueError(f"{where}: parameter {p.get('name')} in {unit}, the FMU uses "
+                             f"{fmu_units[p.get('name')]}: needs a unit conversion")
+        values[p.get("name")] = _VALUE_TYPES[kind](typed.get("value"))
+    return values
+
+
+def read_ssp(path: str | os.PathLike, work_dir: str | os.PathLike) -> Ssp:
+    """Unpack ``path`` (``.ssp`` archive or folder) into ``work_dir`` and read what the adapters
+    need: components, connectors, connections, component-level parameter bindings (.ssv files or
+    inline sets, ``prefix``), the OSP step size.  Raises ``ValueError`` for what the adapters do
+    not handle: system-level bindings, ``sourceBase="component"``, unit conversions, linear or
+    other transformations on connections."""
+    from fmpy import read_model_description
+
+    path, work_dir = Path(path), Path(work_dir)
+    folder = work_dir / "ssp"
+    if path.is_dir():
+        shutil.copytree(path, folder)
+    else:
+        with zipfile.ZipFile(path) as z:
+            z.extractall(folder)
+    ssd_file = folder / "SystemStructure.ssd"
+    doc = ET.parse(ssd_file).getroot()
+    system = doc.find("ssd:System", _NS)
+    if system.find("ssd:ParameterBindings", _NS) is not None:
+        raise ValueError(f"{ssd_file}: system-level parameter bindings are not handled")
+    components = {}
+    for el in system.find("ssd:Elements", _NS):
+        if el.tag != f"{{{_NS['ssd']}}}Component":
+            raise ValueError(f"{ssd_file}: only FMU components are handled, found {el.tag}")
+        name = el.get("name")
+        fmu = folder / el.get("source")
+        md = read_model_description(str(fmu))
+        fmu_units = {v.name: v.unit for v in md.modelVariables}
+        kinds, units = {}, {}
+        for c in el.iterfind("ssd:Connectors/ssd:Connector", _NS):
+            kinds[c.get("name")] = c.get("kind")
+            real = c.find("ssc:Real", _NS)
+            units[c.get("name")] = None if real is None else real.get("unit")
+        comp = Component(name, fmu, kinds)
+        comp.units = units
+        for b in el.iterfind("ssd:ParameterBindings/ssd:ParameterBinding", _NS):
+            if b.get("sourceBase", "SSD") != "SSD":
+                raise ValueError(f"{ssd_file}: {name}: sourceBase={b.get('sourceBase')} not handled")
+            prefix = b.get("prefix", "")
+            if b.get("source"):
+                ssv_file = folder / b.get("source")
+                pset, where = ET.parse(ssv_file).getroot(), str(ssv_file)
+            else:
+                pset = b.find("ssd:ParameterValues/ssv:ParameterSet", _NS)
+                where = f"{ssd_file}: {name}: inline parameter set"
+            values = _parameter_set(pset, where, {k[len(prefix):]: u for k, u in fmu_units.items()
+                                                  if k.startswith(prefix)})
+            comp.parameters.update({prefix + k: v for k, v in values.items()})
+        components[name] = comp
+    connections = []
+    for c in system.iterfind("ssd:Connections/ssd:Connection", _NS):
+        if len(c):
+            raise ValueError(f"{ssd_file}: connection {c.get('startElement')}.{c.get('startConnector')}"
+                             " has a transformation: not handled")
+        conn = (c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
+        u0 = components[conn[0]].units.get(conn[1])
+        u1 = components[conn[2]].units.get(conn[3])
+        if u0 != u1:
+            raise ValueError(f"{ssd_file}: connection {conn[0]}.{conn[1]} [{u0}] -> {conn[2]}.{conn[3]} "
+                             f"[{u1}] needs a unit conversion")
+        connections.append(conn)
+    step = doc.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/"
+                    "osp:FixedStepAlgorithm", _NS)
+    experiment = doc.find("ssd:DefaultExperiment", _NS)
+    return Ssp(path, folder, components, connections,
+               None if step is None else float(step.get("baseStepSize")),
+               0.0 if experiment is None else float(experiment.get("startTime", 0.0)))
+
+
+# --- one session per engine: step(n), read(names) --------------------------------------------
+
+class _Libcosim:
+    """One libcosim execution of the SSD folder ``folder``, fixed step ``ns`` nanoseconds."""
+
+    def __init__(self, folder: Path, ns: int):
+        from libcosimpy._internal import get_last_error_message
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+        from libcosimpy.CosimObserver import CosimObserver
+        log_output_level(CosimLogLevel.ERROR)
+        try:
+            self.ex = CosimExecution.from_ssp_file(str(folder), step_size=ns)
+        except AssertionError:
+            raise EngineError(f"libcosim refused the SSP: {get_last_error_message()}") from None
+        self.index = {s.name.decode(): s.index for s in self.ex.slave_infos()}
+        self.vars = {n: {v.name.decode(): v for v in self.ex.slave_variables(i)} for n, i in self.index.items()}
+        self.obs = CosimObserver.create_last_value()     # observes every variable of every slave
+        self.ex.add_observer(self.obs)
+
+    def set_initial(self, name: str, value: float) -> None:
+        comp, _, var = name.partition(".")
+        if not self.ex.real_initial_value(self.index[comp], self.vars[comp][var].reference, value):
+            raise EngineError(f"libcosim: cannot set the initial value of {name}")
+
+    def step(self, n: int = 1) -> None:
+        if not self.ex.step(n):
+            from libcosimpy._internal import get_last_error_message
+            raise EngineError(f"libcosim: step failed: {get_last_error_message()}")
+
+    def read(self, names: list[str]) -> list:
+        out = []
+        for name in names:
+            comp, _, var = name.partition(".")
+            v = self.vars[comp][var]
+            reader = (self.obs.last_real_values, self.obs.last_integer_values,
+                      self.obs.last_string_values, self.obs.last_boolean_values)[v.type]
+            out.append(reader(self.index[comp], [v.reference])[0])
+        return out
+
+    def close(self) -> None:
+        del self.obs, self.ex
+
+
+def _open_libcosim(ssp: Ssp, step_size: float) -> _Libcosim:
+    ns = round(step_size * 1e9)                  # libcosim counts time in integer nanoseconds
+    if abs(ns * 1e-9 - step_size) > 1e-12 * step_size:
+        raise EngineError(f"libcosim: step {step_size} s is not a whole number of nanoseconds")
+    # libcosim connects only outputs to inputs: drop the connections that start at a
+    # calculatedParameter from (our copy of) the SSD and give their end inputs the value instead
+    dropped = ssp.calculated_connections()
+    for prefix, uri in _NS.items():
+        ET.register_namespace(prefix, uri)
+    ssd_file = ssp.folder / "SystemStructure.ssd"
+    tree = ET.parse(ssd_file)
+    for prefix, uri in _namespaces(ssd_file).items():   # keep the annotations' prefixes
+        ET.register_namespace(prefix, uri)
+    conns = tree.getroot().find("ssd:System/ssd:Connections", _NS)
+    for c in list(conns):
+        if (c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector")) in dropped:
+            conns.remove(c)
+    tree.write(ssd_file, xml_declaration=True, encoding="UTF-8")
+    values = {}
+    if dropped:     # the values are fixed at initialisation: read them from a throw-away execution
+        probe = _Libcosim(ssp.folder, ns)
+        probe.step()
+        values = {f"{se}.{sc}": v for (se, sc, _, _), v in
+                  zip(dropped, probe.read([f"{c[0]}.{c[1]}" for c in dropped]))}
+        probe.close()
+    session = _Libcosim(ssp.folder, ns)
+    for se, sc, ee, ec in dropped:
+        session.set_initial(f"{ee}.{ec}", values[f"{se}.{sc}"])
+    return session
+
+
+def _namespaces(xml_file: Path) -> dict[str, str]:
+    return {prefix: uri for _, (prefix, uri) in ET.iterparse(xml_file, events=["start-ns"])}
+
+
+class _Ecos:
+    def __init__(self, ssp: Ssp, step_size: float):
+        from ecospy import EcosLib, EcosSimulation
+        EcosLib.set_log_level("warn")
+        try:
+            self.sim = EcosSimulation(ssp_path=str(ssp.archive), step_size=step_size)
+        except Exception as exc:
+            raise EngineError(f"ecos refused the SSP: {exc}") from None
+        # ecos applies a parameter set only when init() names it: set every .ssv value instead
+        for comp in ssp.components.values():
+            for name, value in comp.parameters.items():
+                self._set(f"{comp.name}::{name}", value)
+        if not self.sim.init(start_time=ssp.start_time):
+            raise EngineError(f"ecos: init failed: {EcosLib.get_last_error()}")
+        self.types = {}
+
+    def _set(self, ident, value):
+        setter = {bool: self.sim.set_bool, int: self.sim.set_integer,
+                  float: self.sim.set_real, str: self.sim.set_string}[type(value)]
+        setter(ident, value)
+
+    def step(self, n: int = 1) -> None:
+        self.sim.step(n)
+
+    def read(self, names: list[str]) -> list:
+        out = []
+        for name in names:
+            ident = name.replace(".", "::", 1)
+            getters = [self.types[name]] if name in self.types else [
+                self.sim.get_real, self.sim.get_integer, self.sim.get_bool, self.sim.get_string]
+            for g in getters:
+                try:
+                    out.append(g(ident))
+                    self.types[name] = g
+                    break
+                except Exception:
+                    continue
+            else:
+                raise EngineError(f"ecos: cannot read {ident}")
+        return out
+
+    def close(self) -> None:
+        self.sim.terminate()
+        self.sim.free()
+
+
+class _Ours:
+    def __init__(self, ssp: Ssp, step_size: float, algorithm: str, watch: list[str]):
+        sys.path.insert(0, str(REPO))
+        from orchestrator.master import Master
+        from orchestrator.ssp import load
+        self.m = Master(load(ssp.archive), step_size=step_size, start_time=ssp.start_time,
+                        algorithm=algorithm, record=[], watch=watch)
+        self.m.initialize()
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            self.m.do_step()
+
+    def read(self, names: list[str]) -> list:
+        out = []
+        for name in names:
+            comp, _, var = name.partition(".")
+            sl = self.m.slaves[comp]
+            if var in sl.outputs:
+                out.append(sl.out_buf[sl.outputs.index(var)])
+                continue
+            v = sl.vars[var]
+            getter = {"Real": sl.fmu.getReal, "Integer": sl.fmu.getInteger,
+                      "Boolean": sl.fmu.getBoolean, "String": sl.fmu.getString}[v.type]
+            out.append(getter([v.valueReference])[0])
+        return out
+
+    def close(self) -> None:
+        self.m.terminate()
+
+
+def _open(engine: str, ssp: Ssp, step_size: float, watch: list[str]):
+    if engine == "libcosim":
+        return _open_libcosim(ssp, step_size)
+    if engine == "ecos":
+        return _Ecos(ssp, step_size)
+    if engine in ("ours-jacobi", "ours-gauss-seidel"):
+        return _Ours(ssp, step_size, engine[len("ours-"):], watch)
+    raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got '{engine}'")
+
+
+# --- fmpy.ssp: one call runs the whole simulation ---------------------------------------------
+
+def _fmpy_ssp(ssp: Ssp, step_size: float, stop_time: float, on_first_step=None):
+    """``fmpy.ssp.simulate_ssp`` with the .ssv values as ``parameter_set`` and connections that
+    start at the initial outputs.  ``on_first_step(components)`` is called before the first step;
+    returns (result array with corrected times, wall-clock seconds from the first step)."""
+    from types import SimpleNamespace
+    import fmpy.ssp.simulation as fs
+
+    params = [SimpleNamespace(name=f"{c.name}.{k}", value=v)
+              for c in ssp.components.values() for k, v in c.parameters.items()]
+    seen = {}
+    orig_get_connections, orig_do_step = fs.get_connections, fs.do_step
+
+    def get_connections(system):
+        seen["connections"] = orig_get_connections(system)
+        return seen["connections"]
+
+    def do_step(component, t, h):
+        if "t0" not in seen:
+            for a, b in seen["connections"]:      # both ends: fmpy never re-reads calculated parameters
+                a.value = b.value = fs.get_value(a.parent, a.name)
+            if on_first_step is not None:
+                on_first_step({c.name: c for c in fs.find_components(component.parent)})
+            seen["t0"] = _time.perf_counter()
+        orig_do_step(component, t, h)
+
+    fs.get_connections, fs.do_step = get_connections, do_step
+    try:
+        result = fs.simulate_ssp(str(ssp.archive), start_time=ssp.start_time, stop_time=stop_time,
+                                 step_size=step_size, parameter_set=SimpleNamespace(parameters=params))
+        wall = _time.perf_counter() - seen["t0"]
+    finally:
+        fs.get_connections, fs.do_step = orig_get_connections, orig_do_step
+    result["time"] += step_size             # a row holds the values at the end of its step
+    return result, wall
+
+
+# --- run and bench ------------------------------------------------------------------------------
+
+@dataclass
+class Run:
+    engine: str
+    time: np.ndarray                             # t = start + h, ..., stop
+    values: dict[str, np.ndarray]
+    step_wall_s: float                           # wall-clock time of the stepping loop
+    parameters_checked: int                      # .ssv values read back from the engine
+    workaround: str = ""
+
+
+def _check_parameters(engine: str, ssp: Ssp, read) -> int:
+    names = [f"{c.name}.{k}" for c in ssp.components.values() for k in c.parameters]
+    wanted = [v for c in ssp.components.values() for v in c.parameters.values()]
+    got = read(names)
+    wrong = [f"{n} = {g!r}, the .ssv says {w!r}" for n, g, w in zip(names, got, wanted) if g != w]
+    if wrong:
+        raise EngineError(f"{engine} did not apply {len(wrong)} parameter(s): " + "; ".join(wrong[:5]))
+    return len(names)
+
+
+def run(engine: str, ssp_path, outputs: list[str], stop_time: float, step_size: float | None = None,
+        work_dir=None) -> Run:
+    """Run ``ssp_path`` with ``engine`` from its start time to ``stop_time`` [s] and return the
+    values of ``outputs`` (``component.variable``) after every step."""
+    with tempfile.TemporaryDirectory(prefix=f"engines-{engine}-", dir=work_dir) as tmp:
+        ssp = read_ssp(ssp_path, tmp)
+        h = step_size or ssp.step_size
+        if not h:
+            raise ValueError("no step size: give step_size or an OSP FixedStepAlgorithm annotation")
+        n = round((stop_time - ssp.start_time) / h)
+        if engine == "fmpy-ssp":
+            checked = {}
+
+            def on_first_step(components):
+                import fmpy.ssp.simulation as fs
+                checked["n"] = _check_parameters(engine, ssp, lambda names: [
+                    fs.get_value(components[x.partition(".")[0]], x.partition(".")[2]) for x in names])
+            result, wall = _fmpy_ssp(ssp, h, stop_time, on_first_step)
+            return Run(engine, np.asarray(result["time"]), {o: np.asarray(result[o]) for o in outputs},
+                       wall, checked["n"], WORKAROUNDS[engine])
+        session = _open(engine, ssp, h, outputs)
+        try:
+            rows = np.empty((n, len(outputs)))
+            t0 = _time.perf_counter()
+            for k in range(n):
+                session.step(1)
+                rows[k] = session.read(outputs)
+            wall = _time.perf_counter() - t0
+            checked = _check_parameters(engine, ssp, session.read)
+        finally:
+            session.close()
+    times = ssp.start_time + h * np.arange(1, n + 1)
+    return Run(engine, times, {o: rows[:, i] for i, o in enumerate(outputs)}, wall, checked,
+               WORKAROUNDS[engine])
+
+
+def bench(engine: str, ssp_path, steps: int = 3000, repeats: int = 3, step_size: float | None = None,
+          warmup: int = 50) -> float:
+    """Best of ``repeats`` of microseconds per macro step over ``steps`` steps (no recording:
+    the engine's own stepping loop; fmpy.ssp records every connector, it cannot be told not to).
+    The set-up (loading, instantiation, initialisation) is not timed."""
+    best = float("inf")
+    with tempfile.TemporaryDirectory(prefix=f"engines-bench-{engine}-") as tmp:
+        ssp = read_ssp(ssp_path, tmp)
+        h = step_size or ssp.step_size
+        if engine == "fmpy-ssp":
+            for _ in range(repeats):         # one whole simulate_ssp per repeat, timed from step 1
+                _, wall = _fmpy_ssp(ssp, h, ssp.start_time + steps * h)
+                best = min(best, wall / steps)
+            return best * 1e6
+        session = _open(engine, ssp, h, [])
+        try:
+            session.step(warmup)
+            for _ in range(repeats):
+                t0 = _time.perf_counter()
+                session.step(steps)
+                best = min(best, (_time.perf_counter() - t0) / steps)
+        finally:
+            session.close()
+    return best * 1e6
+
+
+# --- one process per engine -----------------------------------------------------------------
+
+def _subprocess(args: list[str], timeout: float) -> subprocess.CompletedProcess:
+    proc = subprocess.run([sys.executable, str(Path(__file__).resolve()), *args],
+                          capture_output=True, text=True, timeout=timeout, cwd=tempfile.gettempdir())
+    if proc.returncode != 0:
+        tail = "\n".join((proc.stderr or proc.stdout).strip().splitlines()[-15:])
+        raise EngineError(f"{args[0]} {args[1]} exited with status {proc.returncode}:\n{tail}")
+    return proc
+
+
+def run_isolated(engine: str, ssp_path, outputs: list[str], stop_time: float,
+                 step_size: float | None = None, timeout: float = 300) -> Run:
+    """:func:`run` in a fresh Python process (same interpreter, ``sys.executable``)."""
+    with tempfile.TemporaryDirectory(prefix="engines-") as tmp:
+        npz = Path(tmp) / "run.npz"
+        args = ["run", engine, str(Path(ssp_path).resolve()), "--stop-time", repr(stop_time),
+                "--npz", str(npz), "--output", *outputs]
+        if step_size:
+            args += ["--step", repr(step_size)]
+        _subprocess(args, timeout)
+        with np.load(npz) as data:
+            meta = json.loads(str(data["meta"]))
+            return Run(engine, data["time"], {o: data[f"v{i}"] for i, o in enumerate(outputs)},
+                       meta["step_wall_s"], meta["parameters_checked"], meta["workaround"])
+
+
+def bench_isolated(engine: str, ssp_path, steps: int = 3000, repeats: int = 3,
+                   step_size: float | None = None, timeout: float = 900) -> float:
+    """:func:`bench` in a fresh Python process; microseconds per step."""
+    args = ["bench", engine, str(Path(ssp_path).resolve()), "--steps", str(steps), "--repeats", str(repeats)]
+    if step_size:
+        args += ["--step", repr(step_size)]
+    return json.loads(_subprocess(args, timeout).stdout.strip().splitlines()[-1])["us_per_step"]
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run and print (or save) the outputs")
+    b = sub.add_parser("bench", help="microseconds per macro step")
+    for q in (r, b):
+        q.add_argument("engine", choices=ENGINES)
+        q.add_argument("ssp")
+        q.add_argument("--step", type=float, default=None, help="step [s] (default: the SSD's)")
+    r.add_argument("--stop-time", type=float, required=True)
+    r.add_argument("--output", nargs="+", required=True, metavar="COMP.VAR")
+    r.add_argument("--npz", help="save time and values here instead of printing them")
+    b.add_argument("--steps", type=int, default=3000)
+    b.add_argument("--repeats", type=int, default=3)
+    args = p.parse_args(argv)
+    if args.command == "bench":
+        us = bench(args.engine, args.ssp, args.steps, args.repeats, args.step)
+        print(json.dumps({"engine": args.engine, "us_per_step": us}))
+        return 0
+    res = run(args.engine, args.ssp, args.output, args.stop_time, args.step)
+    if args.npz:
+        meta = {"step_wall_s": res.step_wall_s, "parameters_checked": res.parameters_checked,
+                "workaround": res.workaround}
+        np.savez(args.npz, time=res.time, meta=json.dumps(meta),
+                 **{f"v{i}": res.values[o] for i, o in enumerate(args.output)})
+    else:
+        print("time," + ",".join(args.output))
+        for k, t in enumerate(res.time):
+            print(f"{float(t)!r}," + ",".join(repr(float(res.values[o][k])) for o in args.output))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
