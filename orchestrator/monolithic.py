@@ -208,6 +208,10 @@ class Monolithic:
         The core objects (``chaser`` and ``controller`` are ``None`` for a target-only system).
     time : float
         Current time [s] (``start_time + steps * step``, as the master computes it).
+    coil_ampere_turns_A, coil_loop_radius_m : float
+        Three-body system: the chaser's calculated parameters the target receives (N I, a).
+    coil_inputs : tuple
+        Target alone: its unconnected coil inputs (start values), passed to ``set_coil`` each step.
     """
 
     def __init__(self, structure: SystemStructure, step: float | None = None):
@@ -227,13 +231,13 @@ class Monolithic:
             self.chaser = build_chaser(cp)
             self.controller = build_controller(component_values(structure, "controller"), self.chaser, cp)
             # chaser calculated parameters -> target inputs (fixed after initialisation)
-            self._ampere_turns = cp.coil_turns * cp.coil_current_A
-            self._loop_radius = cp.coil_radius_m
+            self.coil_ampere_turns_A = cp.coil_turns * cp.coil_current_A
+            self.coil_loop_radius_m = cp.coil_radius_m
             self.record = list(THREE_BODY_RECORD)
         else:
             # unconnected target inputs keep their start values (as in the FMU)
-            self._coil = (_v3(tp, "coil_centre_N"), _v3(tp, "coil_velocity_N"), _v3(tp, "coil_axis_N"),
-                          tp.coil_ampere_turns_A, tp.coil_loop_radius_m, _v3(tp, "omega_CN_N"))
+            self.coil_inputs = (_v3(tp, "coil_centre_N"), _v3(tp, "coil_velocity_N"), _v3(tp, "coil_axis_N"),
+                                tp.coil_ampere_turns_A, tp.coil_loop_radius_m, _v3(tp, "omega_CN_N"))
             self.record = list(TARGET_RECORD)
 
     # --- one macro step, in three parts (timed separately by bench/cases_bench.py) ------------
@@ -248,7 +252,7 @@ class Monolithic:
         t, h = self.time, self.step_size
         target = self.target
         if self.kind == "target":
-            target.set_coil(*self._coil)
+            target.set_coil(*self.coil_inputs)
             target.step(t, h)
         else:
             chaser = self.chaser
@@ -257,8 +261,8 @@ class Monolithic:
             out = self.controller.step(t, h, sensed)
             f1, f2 = out.F_mc1_N, out.F_mc2_N
             # 2. target in the coil field posed by the chaser at t -> reactions over the step
-            target.set_coil(chaser.coil_centre_N(), chaser.coil_velocity_N(), chaser.coil_axis_N(),
-                            self._ampere_turns, self._loop_radius, chaser.omega_CN_N())
+            centre, velocity, axis, omega_CN_N, _ = chaser.coil_outputs()   # as chaser_body.py publishes
+            target.set_coil(centre, velocity, axis, self.coil_ampere_turns_A, self.coil_loop_radius_m, omega_CN_N)
             target.step(t, h)
             # 3. chaser with the maneuvers and the target's reactions
             chaser.set_inputs((f1[0] + f2[0], f1[1] + f2[1], f1[2] + f2[2]), out.T_mc1_C,

@@ -1,0 +1,475 @@
+#!/usr/bin/env python3
+"""Microseconds per macro step and real-time factor of the cases, with a measured breakdown.
+
+    python bench/cases_bench.py [--cases ariane4,ariane5,sphere2d,envisat] [--steps 400]
+                                [--repeats 5] [--profile-steps 20000] [--no-profile] [--quick]
+
+Each case (``ssp/<case>.ssp``) runs in its own process; in it, five contenders advance in lockstep
+along the same trajectory, ``--steps`` macro steps per round, ``--repeats`` rounds.  A round is
+cut into batches of 10 steps and the contenders alternate batch by batch (in a rotating order),
+so that the load of a shared machine falls on all of them alike; a round's figure is its median
+batch, the result the best round.  The contenders:
+
+* ``co-sim``: ``orchestrator.master.Master`` (Gauss-Seidel, nothing recorded, no stop
+  conditions) - the total;
+* ``instrumented``: another Master whose ctypes ``fmi2SetReal``/``fmi2DoStep``/``fmi2GetReal``
+  of each FMU are wrapped in ``perf_counter`` pairs: the **FMI calls** of each FMU as the master
+  sees them (everything behind the call: ctypes, shim, pythonfmu C++, the slave, the physics);
+* ``stubbed``: a third Master, initialised with the FMUs, whose three FMI functions are then
+  replaced by a Python stub returning OK: the **master overhead** (transfers, NaN/inf check,
+  loop), measured alone; the stubs' own call cost (calibrated) is taken off;
+* ``core``: ``orchestrator.monolithic.Monolithic`` stepped with clocks around each core call:
+  ``Controller.step``, ``TargetModel.set_coil + step``, ``ChaserModel.set_inputs + step`` -
+  **each FMU's physics**, fed with the very inputs the FMU receives (the monolithic loop
+  reproduces the co-simulation bit for bit, ``tests/test_monolithic.py``; checked here again at
+  the end of the run);
+* ``monolithic``: the same loop without clocks (``Monolithic.step``).
+
+Derived: **FMI layer** of an FMU = its FMI calls - its physics (the two measured separately, as
+``bench/fmu_bench.py`` does); **residual** = total - (master overhead + all FMI calls), what the
+separate measurements do not account for (interaction, caches, the instrumentation).
+
+``--profile-steps``: a sampling profile of the bare master on ``ariane4`` (py-spy, Python frames,
+if installed in the venv, else cProfile): time in the physics core, in the FMU scripts and
+fmu_common, and in the master (with the native FMI calls it makes); then the functions with the
+most self and inclusive time, in us per macro step.  (py-spy's ``--native`` mode attributes
+Python frames less reliably here and slows the process 2-3x, so it is not used.)
+
+Prints markdown to stdout.
+"""
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import math
+import os
+import platform
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+for p in (REPO, REPO / "src"):
+    if str(p) not in sys.path:
+        sys.path.insert(0, str(p))
+
+CASES = ("ariane4", "ariane5", "sphere2d", "envisat")
+clock = time.perf_counter
+BATCH = 10          # macro steps per timed batch; contenders alternate batch by batch
+
+
+# ----------------------------------------------------------------------------- one case
+def _clock_cost(n=200_000) -> float:
+    """Seconds that one ``t0 = clock(); ...; acc += clock() - t0`` pair adds to a timed call."""
+    best = math.inf
+    for _ in range(3):
+        acc = 0.0
+        t_start = clock()
+        for _ in range(n):
+            t0 = clock()
+            acc += clock() - t0
+        best = min(best, acc / n)
+    return best
+
+
+def _stub(*args):
+    return 0
+
+
+def _stub_cost(n=200_000) -> float:
+    """Seconds of one call of :func:`_stub` with four arguments (as the master calls FMI)."""
+    best = math.inf
+    f = _stub
+    for _ in range(3):
+        t0 = clock()
+        for _ in range(n):
+            f(1, 2, 3, 4)
+        t1 = clock()
+        for _ in range(n):
+            pass
+        t2 = clock()
+        best = min(best, ((t1 - t0) - (t2 - t1)) / n)
+    return best
+
+
+def _instrument(master, acc):
+    """Wrap each slave's ctypes FMI functions with a clock pair adding to ``acc[(name, kind)]``."""
+    for name, sl in master.slaves.items():
+        for kind in ("_set", "_do", "_get"):
+            fn = getattr(sl, kind)
+            key = (name, kind[1:])
+            acc[key] = 0.0
+
+            def timed(*args, _fn=fn, _key=key):
+                t0 = clock()
+                r = _fn(*args)
+                acc[_key] += clock() - t0
+                return r
+            setattr(sl, kind, timed)
+
+
+def _calls_per_step(master) -> dict:
+    """FMI calls each slave makes per Gauss-Seidel step: set (if inputs), do, get (if outputs)."""
+    return {n: int(sl.n_in > 0) + 1 + int(sl.n_out > 0) for n, sl in master.slaves.items()}
+
+
+def _timed_step(m, acc):
+    """:meth:`Monolithic.step` with a clock pair around each core call (a copy of it: the end
+    of the run checks that it went exactly where the untimed loop went)."""
+    t, h = m.time, m.step_size
+    target = m.target
+    if m.kind == "target":
+        args = m.coil_inputs
+        t0 = clock()
+        target.set_coil(*args)
+        target.step(t, h)
+        acc["target"] += clock() - t0
+    else:
+        chaser = m.chaser
+        sensed = m.sensed()
+        t0 = clock()
+        out = m.controller.step(t, h, sensed)
+        acc["controller"] += clock() - t0
+        f1, f2 = out.F_mc1_N, out.F_mc2_N
+        centre, velocity, axis, omega_CN_N, _ = chaser.coil_outputs()
+        coil = (centre, velocity, axis, m.coil_ampere_turns_A, m.coil_loop_radius_m, omega_CN_N)
+        t0 = clock()
+        target.set_coil(*coil)
+        target.step(t, h)
+        acc["target"] += clock() - t0
+        force = (f1[0] + f2[0], f1[1] + f2[1], f1[2] + f2[2])
+        t0 = clock()
+        chaser.set_inputs(force, out.T_mc1_C, target.F_tc_avg_N, target.T_tc_avg_N)
+        chaser.step(t, h)
+        acc["chaser"] += clock() - t0
+    m.steps += 1
+    m.time = m.start_time + m.steps * h
+
+
+def measure_case(case: str, steps: int, repeats: int) -> dict:
+    """All contenders of the module docstring on ``ssp/<case>.ssp``; us per macro step."""
+    from orchestrator.master import Master
+    from orchestrator.monolithic import Monolithic
+    from orchestrator.ssp import load
+    structure = load(REPO / "ssp" / f"{case}.ssp")
+    h = structure.step_size
+    masters = {k: Master(structure, step_size=h, record=[]) for k in ("cosim", "instr", "stub")}
+    for m in masters.values():
+        m.initialize()
+    mono = {k: Monolithic(structure) for k in ("core", "plain")}
+    calls = _calls_per_step(masters["cosim"])
+    fmi_acc: dict = {}
+    _instrument(masters["instr"], fmi_acc)
+    for _ in range(20):                                   # warm-up, values in every buffer
+        for m in masters.values():
+            m.do_step()
+        for m in mono.values():
+            m.step()
+    for sl in masters["stub"].slaves.values():
+        sl._set = sl._get = sl._do = _stub
+    c_clock, c_stub = _clock_cost(), _stub_cost()
+    co, stub, instr = masters["cosim"].do_step, masters["stub"].do_step, masters["instr"].do_step
+    core_m, plain = mono["core"], mono["plain"].step
+
+    def run_cosim(out):
+        t0 = clock()
+        for _ in range(BATCH):
+            co()
+        out["total"].append(clock() - t0)
+
+    def run_stub(out):
+        t0 = clock()
+        for _ in range(BATCH):
+            stub()
+        out["master"].append(clock() - t0)
+
+    def run_instr(out):
+        for k in fmi_acc:
+            fmi_acc[k] = 0.0
+        t0 = clock()
+        for _ in range(BATCH):
+            instr()
+        out["instrumented"].append(clock() - t0)
+        for (name, kind), v in fmi_acc.items():
+            out[f"fmi.{name}.{kind}"].append(v)
+
+    def run_core(out):
+        acc = dict.fromkeys(("controller", "target", "chaser") if core_m.kind == "three-body" else ("target",), 0.0)
+        t0 = clock()
+        for _ in range(BATCH):
+            _timed_step(core_m, acc)
+        out["core_loop"].append(clock() - t0)
+        for name, v in acc.items():
+            if v:
+                out[f"core.{name}"].append(v)
+
+    def run_plain(out):
+        t0 = clock()
+        for _ in range(BATCH):
+            plain()
+        out["monolithic"].append(clock() - t0)
+
+    contenders = [run_cosim, run_stub, run_instr, run_core, run_plain]
+    per_round = collections.defaultdict(list)
+    n_batches = max(1, steps // BATCH)
+    for _ in range(repeats):
+        out = collections.defaultdict(list)
+        for b in range(n_batches):
+            k = b % len(contenders)                  # rotate the order: no contender always first
+            for run in contenders[k:] + contenders[:k]:
+                run(out)
+        for key, v in out.items():
+            per_round[key].append(statistics.median(v) / BATCH)
+    best = {key: min(v) for key, v in per_round.items()}
+    steps = n_batches * BATCH
+    us = {k: v * 1e6 for k, v in best.items()}
+    # calibration: clock pairs inside the timed calls, stub calls in the stubbed master
+    for name in masters["instr"].slaves:
+        for kind in ("set", "do", "get"):
+            if us.get(f"fmi.{name}.{kind}", 0.0) > 0.0:
+                us[f"fmi.{name}.{kind}"] -= c_clock * 1e6
+    for key in [k for k in us if k.startswith("core.")]:
+        us[key] -= c_clock * 1e6
+    us["master"] -= sum(calls.values()) * c_stub * 1e6
+    # lockstep check: the timed and untimed monolithic loops and the co-simulation agree
+    a, b = mono["core"], mono["plain"]
+    same_mono = a.target.state == b.target.state and (a.chaser is None or a.chaser.state == b.chaser.state)
+    names = ["target.r_TN_N.x", "target.omega_TN_T.x", "target.q_TN_w"]
+    if a.chaser is not None:
+        names += ["chaser.r_CN_N.x", "chaser.omega_CN_C.z"]
+    co = masters["cosim"]
+    cosim_vals = [co.value(n) for n in names]
+    mono_vals = b.values()
+    mono_vals = [mono_vals[b.record.index(n)] for n in names]
+    order = list(co.order)
+    for m in masters.values():
+        m.terminate()
+    return {"case": case, "step_s": h, "steps": steps, "repeats": repeats, "us": us,
+            "calls_per_step": calls, "clock_pair_us": c_clock * 1e6, "stub_call_us": c_stub * 1e6,
+            "timed_equals_untimed": same_mono, "cosim_equals_monolithic": cosim_vals == mono_vals,
+            "max_rel_difference": max(abs(x - y) / max(abs(x), 1e-300) for x, y in zip(cosim_vals, mono_vals)),
+            "fmus": order}
+
+
+def derive(r: dict) -> dict:
+    """Per FMU: FMI calls, physics, FMI layer; totals, residual, real-time factor."""
+    us = r["us"]
+    per = {}
+    for n in r["fmus"]:
+        calls = sum(us.get(f"fmi.{n}.{k}", 0.0) for k in ("set", "do", "get"))
+        core = us.get(f"core.{n}", 0.0)
+        per[n] = {"set": us.get(f"fmi.{n}.set", 0.0), "do": us.get(f"fmi.{n}.do", 0.0),
+                  "get": us.get(f"fmi.{n}.get", 0.0), "calls": calls, "core": core, "layer": calls - core}
+    fmi = sum(p["calls"] for p in per.values())
+    core = sum(p["core"] for p in per.values())
+    total = us["total"]
+    return {"per": per, "total": total, "rtf": r["step_s"] / (total * 1e-6), "master": us["master"],
+            "fmi_calls": fmi, "core": core, "layer": fmi - core, "residual": total - us["master"] - fmi,
+            "monolithic": us["monolithic"], "glue": us["monolithic"] - core,
+            "ratio": total / us["monolithic"], "instrumented": us["instrumented"]}
+
+
+def format_cases(results: list[dict]) -> str:
+    L = ["| case | h [s] | co-sim us/step | real-time factor | master overhead | FMI layer (all FMUs) "
+         "| physics (all FMUs) | residual | monolithic us/step | co-sim / monolithic |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in results:
+        d = derive(r)
+        L.append(f"| {r['case']} | {r['step_s']:g} | {d['total']:.1f} | {d['rtf']:,.0f} | {d['master']:.1f} | "
+                 f"{d['layer']:.1f} | {d['core']:.1f} | {d['residual']:+.1f} | {d['monolithic']:.1f} | "
+                 f"{d['ratio']:.2f} |")
+    L += ["", "Per FMU (us per macro step): the FMI calls as the master sees them (fmi2SetReal / fmi2DoStep / "
+          "fmi2GetReal, clock pairs calibrated out), the physics core fed with the same inputs, and the FMI "
+          "layer = calls - physics (ctypes, shim, pythonfmu C++, the slave's Python: input checks, marshalling, "
+          "output publishing).",
+          "| case | FMU | set / do / get | FMI calls | physics (core) | FMI layer | layer / physics |",
+          "|---|---|---|---|---|---|---|"]
+    for r in results:
+        d = derive(r)
+        for n, p in d["per"].items():
+            L.append(f"| {r['case']} | {n} | {p['set']:.1f} / {p['do']:.1f} / {p['get']:.1f} | {p['calls']:.1f} | "
+                     f"{p['core']:.1f} | {p['layer']:.1f} | {p['layer'] / p['core']:.2f} |" if p["core"] > 0 else
+                     f"| {r['case']} | {n} | - | - | - | - | - |")
+    L += ["", "Checks: "]
+    for r in results:
+        d = derive(r)
+        L.append(f"- {r['case']}: {r['steps']} steps x best of {r['repeats']}; monolithic glue (building the "
+                 f"core inputs) {d['glue']:.1f} us; the instrumented master ran at {d['instrumented']:.1f} us/step "
+                 f"(clock pair {r['clock_pair_us']:.3f} us, stub call {r['stub_call_us']:.3f} us); "
+                 f"timed core loop = untimed: {'yes' if r['timed_equals_untimed'] else 'NO'}; co-simulation = "
+                 f"monolithic at the end: {'bit for bit' if r['cosim_equals_monolithic'] else 'NO, max rel %.1e' % r['max_rel_difference']}")
+    return "\n".join(L)
+
+
+# ----------------------------------------------------------------------------- profile
+def profile_child(case: str, steps: int) -> dict:
+    """Run the bare master ``steps`` steps (the process a profiler samples); us per step."""
+    from orchestrator.master import Master
+    from orchestrator.ssp import load
+    structure = load(REPO / "ssp" / f"{case}.ssp")
+    m = Master(structure, step_size=structure.step_size, record=[])
+    m.initialize()
+    for _ in range(20):
+        m.do_step()
+    t0 = clock()
+    for _ in range(steps):
+        m.do_step()
+    us = (clock() - t0) / steps * 1e6
+    m.terminate()
+    return {"us_per_step": us, "steps": steps}
+
+
+_FRAME = re.compile(r"^(?P<func>.*) \((?P<file>[^()]*?)(?::(?P<line>\d+))?\)$")
+
+
+def _frame(frame: str) -> str:
+    """``function (folder/file)`` of one py-spy frame ``function (path/file.py:line)``."""
+    m = _FRAME.match(frame)
+    if not m:
+        return frame
+    return f"{m.group('func')} ({'/'.join(m.group('file').split('/')[-2:])})"
+
+
+def _category(key: str) -> str:
+    if "eddybrake/" in key:
+        return "physics core (src/eddybrake)"
+    if "orchestrator/master.py" in key:
+        return ("master (orchestrator/master.py), with the native FMI calls under it: ctypes, shim, "
+                "pythonfmu C++")
+    return "FMU scripts (src/*_fmu) and fmu_common (slave wrapper, generated transfer code)"
+
+
+def analyse_pyspy(raw: str) -> dict:
+    """Samples inside ``Master.do_step`` of a py-spy ``raw`` (collapsed stacks) profile: by
+    category of the innermost Python frame, self time and inclusive time per function."""
+    cats, self_t, incl = collections.Counter(), collections.Counter(), collections.Counter()
+    total = 0
+    for line in raw.splitlines():
+        stack, _, n = line.rpartition(" ")
+        frames = stack.split(";")
+        if not n.isdigit() or not any(f.startswith("Master.do_step ") for f in frames):
+            continue
+        n = int(n)
+        total += n
+        keys = [_frame(f) for f in frames[[i for i, f in enumerate(frames) if f.startswith("Master.do_step ")][0]:]]
+        self_t[keys[-1]] += n
+        cats[_category(keys[-1])] += n
+        for k in set(keys[1:]):                       # below Master.do_step itself
+            incl[k] += n
+    return {"total": total, "cats": cats, "self": self_t, "incl": incl}
+
+
+def run_profile(case: str, steps: int, us_per_step: float | None) -> str:
+    """py-spy (sampling, in a child process) of the bare master on ``case``, else cProfile."""
+    spy = shutil.which("py-spy") or str(Path(sys.executable).parent / "py-spy")
+    child = [sys.executable, str(Path(__file__).resolve()), "--_profile-child", case, "--steps", str(steps)]
+    if not Path(spy).is_file():
+        return ("(py-spy is not installed in the venv: cProfile instead, which inflates small functions)\n\n"
+                + cprofile(case, steps))
+    with tempfile.TemporaryDirectory(prefix="cases_bench_prof_") as tmp:
+        raw = Path(tmp) / "raw.txt"
+        out = subprocess.run([spy, "record", "-r", str(RATE), "-f", "raw", "-o", str(raw), "--", *child],
+                             capture_output=True, text=True, cwd=REPO)
+        if out.returncode or not raw.is_file():
+            return (f"(py-spy failed: {out.stderr.strip().splitlines()[-1:]}; cProfile instead)\n\n"
+                    + cprofile(case, steps))
+        child_out = json.loads([x for x in out.stdout.splitlines() if x.startswith("{")][-1])
+        return format_profile(analyse_pyspy(raw.read_text()), child_out, case, us_per_step)
+
+
+RATE = 250          # py-spy samples per second
+
+
+def format_profile(a: dict, child: dict, case: str, us_per_step: float | None) -> str:
+    tot = a["total"] or 1
+    us = us_per_step or child["us_per_step"]
+    k = us / tot
+    L = [f"Sampling profile of `{case}` (py-spy {RATE} Hz, Python frames; {child['steps']} macro steps of the bare "
+         f"master, {child['us_per_step']:.1f} us/step while sampled; {a['total']} samples inside Master.do_step). "
+         f"Shares are converted to us with the {us:.1f} us/step of the co-simulation measured above. Time in native "
+         "code counts for the Python function that called it.", "",
+         "| where (innermost Python frame) | us/step | share |", "|---|---|---|"]
+    for cat, n in a["cats"].most_common():
+        L.append(f"| {cat} | {n * k:.1f} | {n / tot:.0%} |")
+    L += ["", "Functions with the most self time:", "", "| function | self us/step | share |", "|---|---|---|"]
+    for key, n in a["self"].most_common(25):
+        L.append(f"| `{key}` | {n * k:.1f} | {n / tot:.1%} |")
+    L += ["", "Inclusive time (the function and what it calls):", "",
+          "| function | inclusive us/step | share |", "|---|---|---|"]
+    for key, n in a["incl"].most_common(25):
+        L.append(f"| `{key}` | {n * k:.1f} | {n / tot:.0%} |")
+    return "\n".join(L)
+
+
+def cprofile(case: str, steps: int) -> str:
+    """Fallback: cProfile of the bare master loop (deterministic, inflates small functions)."""
+    import cProfile
+    import io
+    import pstats
+    from orchestrator.master import Master
+    from orchestrator.ssp import load
+    structure = load(REPO / "ssp" / f"{case}.ssp")
+    m = Master(structure, step_size=structure.step_size, record=[])
+    m.initialize()
+    prof = cProfile.Profile()
+    prof.enable()
+    for _ in range(steps):
+        m.do_step()
+    prof.disable()
+    m.terminate()
+    s = io.StringIO()
+    st = pstats.Stats(prof, stream=s).sort_stats("tottime")
+    st.print_stats(25)
+    return f"cProfile of `{case}`, {steps} steps (times are totals over the run):\n\n```\n{s.getvalue().strip()}\n```"
+
+
+# ----------------------------------------------------------------------------- main
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--cases", default=",".join(CASES))
+    p.add_argument("--steps", type=int, default=400, help="macro steps per round and contender")
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--profile-steps", type=int, default=20000)
+    p.add_argument("--no-profile", action="store_true")
+    p.add_argument("--quick", action="store_true", help="smoke run: 100 steps x 2, short profile")
+    p.add_argument("--_one", help=argparse.SUPPRESS)
+    p.add_argument("--_profile-child", help=argparse.SUPPRESS)
+    args = p.parse_args(argv)
+    if args._one:
+        print(json.dumps(measure_case(args._one, args.steps, args.repeats)))
+        return 0
+    if args._profile_child:
+        print(json.dumps(profile_child(args._profile_child, args.steps)))
+        return 0
+    if args.quick:
+        args.steps, args.repeats, args.profile_steps = 100, 2, 2000
+    results, failed = [], []
+    for case in args.cases.split(","):
+        out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--_one", case, "--steps",
+                              str(args.steps), "--repeats", str(args.repeats)], capture_output=True, text=True,
+                             cwd=REPO)
+        if out.returncode:
+            failed.append(f"{case}: exit {out.returncode}: {out.stderr.strip().splitlines()[-1:]}")
+            continue
+        results.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    load1 = os.getloadavg()[0]
+    print(f"Cases, us per macro step (Gauss-Seidel, nothing recorded, no stop conditions); CPython "
+          f"{platform.python_version()}, load average {load1:.2f} at the end\n")
+    print(format_cases(results))
+    for f in failed:
+        print(f"\nFAILED {f}")
+    if not args.no_profile:
+        print()
+        a4 = [r for r in results if r["case"] == "ariane4"]
+        print(run_profile("ariane4", args.profile_steps, derive(a4[0])["total"] if a4 else None))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,186 @@
+#!/usr/bin/env python3
+"""Co-simulation against the same scenario as one monolithic Python loop: us per step and ratio.
+
+    python bench/monolithic_bench.py [--cases ariane4,ariane5,sphere2d,envisat] [--steps 1000]
+                                     [--repeats 5] [--quick]
+
+The monolithic loop is ``orchestrator.monolithic.Monolithic``: the core objects the FMUs wrap,
+built from the SSP's parameters and stepped in the master's order with the same step, no FMI and
+no master (it reproduces the co-simulation bit for bit: ``tests/test_monolithic.py``, and the
+end of every run here compares a few states).  Contenders, in one process per case, stepping
+in lockstep along the same trajectory, alternating every 10 steps in a rotating order (a
+round's figure is its median batch, the result the best of ``--repeats`` rounds):
+
+* ``monolithic``: ``Monolithic.step``;
+* ``co-sim``: ``orchestrator.master.Master.do_step`` (Gauss-Seidel, nothing recorded, no
+  conditions) - the ratio of issue 9 (target: co-sim <= 1.5x monolithic);
+* ``co-sim + conditions``: the same with the case's stop and warning conditions evaluated
+  after every step as ``run.py`` does (``conditions.FirstTrue`` on the master's buffers; still
+  nothing recorded: ``bench/memory_bench.py`` measures recording).
+
+Also printed: the wall time these figures project for the full Ariane-4 case (1.634e6 steps to
+3 deg/s; issue 9 target: <= 3 min, i.e. <= 110 us per step).  Markdown on stdout.
+"""
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+for p in (REPO, REPO / "src"):
+    if str(p) not in sys.path:
+        sys.path.insert(0, str(p))
+
+CASES = ("ariane4", "ariane5", "sphere2d", "envisat")
+BATCH = 10
+ARIANE4_STEPS = 1.634e6      # full Ariane-4 case to 3 deg/s (the lead's run of run.py)
+TARGET_RATIO = 1.5
+TARGET_US = 180.0 / ARIANE4_STEPS * 1e6
+clock = time.perf_counter
+
+
+def _conditions(case: str):
+    """The case's conditions as run.py builds them: (names to watch, stop chain, warning chain)."""
+    from orchestrator import run as run_py
+    args = run_py.parse_args([str(REPO / "ssp" / f"{case}.ssp"), "--quiet", "--no-plots"])
+    plan = run_py.prepare(args)
+    names = sorted({n for c, _, _ in plan.conditions for n in c.names})
+    stops = [c for c, _, kind in plan.conditions if kind != "warning"]
+    warnings = [c for c, _, kind in plan.conditions if kind == "warning"]
+    return names, stops, warnings, len(plan.conditions)
+
+
+def measure_case(case: str, steps: int, repeats: int) -> dict:
+    from orchestrator.conditions import FirstTrue
+    from orchestrator.master import Master
+    from orchestrator.monolithic import Monolithic
+    from orchestrator.ssp import load
+    structure = load(REPO / "ssp" / f"{case}.ssp")
+    h = structure.step_size
+    names, stops, warns, n_conditions = _conditions(case)
+    bare = Master(structure, step_size=h, record=[])
+    cond = Master(structure, step_size=h, record=[], watch=names)
+    for m in (bare, cond):
+        m.initialize()
+    mono = Monolithic(structure)
+    sources = {n: cond.value_source(n) for n in names}
+    first_stop, first_warning = FirstTrue(stops, sources), FirstTrue(warns, sources)
+    hits = collections.Counter()
+
+    def run_mono(out):
+        step = mono.step
+        t0 = clock()
+        for _ in range(BATCH):
+            step()
+        out["monolithic"].append(clock() - t0)
+
+    def run_bare(out):
+        step = bare.do_step
+        t0 = clock()
+        for _ in range(BATCH):
+            step()
+        out["cosim"].append(clock() - t0)
+
+    def run_cond(out):
+        step = cond.do_step
+        t0 = clock()
+        for _ in range(BATCH):
+            step()
+            if first_warning() >= 0:       # run.py reports a warning once and drops it; here
+                hits["warning"] += 1         # the chain stays, the worst case
+            if first_stop() >= 0:
+                hits["stop"] += 1
+        out["cosim_conditions"].append(clock() - t0)
+
+    for _ in range(2):                                 # warm-up
+        for f in (run_mono, run_bare, run_cond):
+            f(collections.defaultdict(list))
+    contenders = [run_mono, run_bare, run_cond]
+    per_round = collections.defaultdict(list)
+    n_batches = max(1, steps // BATCH)
+    for _ in range(repeats):
+        out = collections.defaultdict(list)
+        for b in range(n_batches):
+            k = b % len(contenders)
+            for f in contenders[k:] + contenders[:k]:
+                f(out)
+        for key, v in out.items():
+            per_round[key].append(statistics.median(v) / BATCH)
+    us = {k: min(v) * 1e6 for k, v in per_round.items()}
+    check = ["target.r_TN_N.x", "target.omega_TN_T.x", "target.q_TN_w"]
+    if mono.chaser is not None:
+        check += ["chaser.r_CN_N.x", "chaser.omega_CN_C.z"]
+    vals = mono.values()
+    same = all(bare.value(n) == vals[mono.record.index(n)] == cond.value(n) for n in check)
+    for m in (bare, cond):
+        m.terminate()
+    return {"case": case, "step_s": h, "steps": n_batches * BATCH, "repeats": repeats, "us": us,
+            "conditions": n_conditions, "condition_hits": dict(hits), "same_trajectory": same}
+
+
+def format_results(results: list[dict]) -> str:
+    L = ["| case | h [s] | monolithic us/step | co-sim us/step | co-sim / monolithic | co-sim + conditions "
+         "us/step | (conditions) | ratio with conditions | same trajectory |",
+         "|---|---|---|---|---|---|---|---|---|"]
+    for r in results:
+        u = r["us"]
+        L.append(f"| {r['case']} | {r['step_s']:g} | {u['monolithic']:.1f} | {u['cosim']:.1f} | "
+                 f"**{u['cosim'] / u['monolithic']:.2f}** | {u['cosim_conditions']:.1f} | {r['conditions']} | "
+                 f"{u['cosim_conditions'] / u['monolithic']:.2f} | {'bit for bit' if r['same_trajectory'] else 'NO'} |")
+    L += ["", f"Target (issue 9): co-sim / monolithic <= {TARGET_RATIO}: "
+          + ", ".join(f"{r['case']} {'met' if r['us']['cosim'] / r['us']['monolithic'] <= TARGET_RATIO else 'not met'}"
+                      for r in results) + "."]
+    a4 = [r for r in results if r["case"] == "ariane4"]
+    if a4:
+        u = a4[0]["us"]
+        proj = lambda x: f"{x * ARIANE4_STEPS * 1e-6:.0f} s ({x * ARIANE4_STEPS * 1e-6 / 60:.1f} min)"  # noqa: E731
+        L += ["", f"Projected full Ariane-4 case ({ARIANE4_STEPS:.4g} steps to 3 deg/s, without recording): "
+              f"monolithic {proj(u['monolithic'])}, co-sim {proj(u['cosim'])}, co-sim + conditions "
+              f"{proj(u['cosim_conditions'])}; the target <= 3 min needs <= {TARGET_US:.0f} us/step "
+              f"(the monolithic loop alone is at {u['monolithic'] / TARGET_US:.2f}x of it)."]
+    for r in results:
+        L.append(f"- {r['case']}: {r['steps']} steps per round, best of {r['repeats']}; condition hits over "
+                 f"the timed steps: {r['condition_hits'] or 'none'}")
+    return "\n".join(L)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--cases", default=",".join(CASES))
+    p.add_argument("--steps", type=int, default=1000)
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--quick", action="store_true", help="smoke run: 100 steps x 2")
+    p.add_argument("--_one", help=argparse.SUPPRESS)
+    args = p.parse_args(argv)
+    if args._one:
+        print(json.dumps(measure_case(args._one, args.steps, args.repeats)))
+        return 0
+    if args.quick:
+        args.steps, args.repeats = 100, 2
+    results, failed = [], []
+    for case in args.cases.split(","):
+        out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--_one", case, "--steps",
+                              str(args.steps), "--repeats", str(args.repeats)], capture_output=True, text=True,
+                             cwd=REPO)
+        if out.returncode:
+            failed.append(f"{case}: exit {out.returncode}: {out.stderr.strip().splitlines()[-1:]}")
+            continue
+        results.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    print(f"Monolithic loop vs co-simulation, us per macro step; CPython {platform.python_version()}, "
+          f"load average {os.getloadavg()[0]:.2f} at the end\n")
+    print(format_results(results))
+    for f in failed:
+        print(f"\nFAILED {f}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
