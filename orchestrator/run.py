@@ -287,6 +287,7 @@ def _main(argv=None) -> int:
     t_wall0 = _time.perf_counter()
     wall_before = 0.0                         # wall time of the run before the checkpoint resumed from
     exit_code = 0
+    interrupt_signal = None                   # the signal that stopped the stepping loop, if one did
     keep_checkpoint = False
     loop_state = {"warnings": []}
     resumed_at = []
@@ -324,6 +325,7 @@ def _main(argv=None) -> int:
                        checkpoint_steps=ckpt_steps, save=save if ckpt_steps else None,
                        warnings=loop_state.get("warnings", []))
         keep_checkpoint = bool(ckpt_steps) and result.pop("interrupted", False)
+        interrupt_signal = result.pop("signal", None)
         summary.update(result)
     except (FMUError, NonFiniteOutput) as exc:
         summary["stop_reason"] = f"error: {one_line(str(exc))}"
@@ -332,6 +334,8 @@ def _main(argv=None) -> int:
         exit_code = 1
     except KeyboardInterrupt:
         summary["stop_reason"] = "interrupted by the user"
+        summary["stop_kind"] = "interrupted"
+        interrupt_signal = int(signal.SIGINT)
         keep_checkpoint = True                # (the last checkpoint, if any, is still valid)
     except (CheckpointError, RecorderError) as exc:
         summary["stop_reason"] = f"error: {one_line(str(exc))}"
@@ -393,6 +397,8 @@ def _main(argv=None) -> int:
         print(f"continue with: python orchestrator/run.py --resume {out_dir}")
     if exit_code == 0 and summary.get("stop_kind") == "failure":
         exit_code = 3
+    if exit_code == 0 and interrupt_signal is not None:
+        exit_code = 128 + interrupt_signal        # 130 for Ctrl-C, 143 for SIGTERM (shell convention)
     return exit_code
 
 
@@ -466,6 +472,8 @@ def _loop(master, recorder, conditions, n_steps, every, stop, quiet, checkpoint_
                     recorder.write(master.time, master.values())
                 result["stop_reason"] = ("interrupted by the user" if interrupted[0] == signal.SIGINT
                                          else "interrupted by SIGTERM")
+                result["stop_kind"] = "interrupted"
+                result["signal"] = int(interrupted[0])
                 break
             if checkpoint_steps and k % checkpoint_steps == 0 and k < n_steps:
                 save(k, warnings)

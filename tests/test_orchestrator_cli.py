@@ -200,7 +200,12 @@ def test_archive_and_folder_give_identical_results(fmus, tmp_path):
     assert len({tuple(summary_of(o)[k] for k in keep) for o in outs}) == 1
 
 
-def test_sigint_stops_cleanly_with_results_and_summary(fmus, tmp_path):
+@pytest.mark.parametrize("sig, reason", [(signal.SIGINT, "interrupted by the user"),
+                                         (signal.SIGTERM, "interrupted by SIGTERM")])
+def test_signal_stops_cleanly_with_results_and_summary(fmus, tmp_path, sig, reason):
+    """Ctrl-C or SIGTERM (a batch system's kill): the step completes, the results are flushed,
+    summary.json says why, and the exit status is 128 + the signal number, as a shell reports it
+    (a sweep or a scheduler must not take the run for finished)."""
     folder = make_case("oscillator", tmp_path, fmus)
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, str(RUN_PY), str(folder), "--stop-time", "1e6", "--quiet",
@@ -215,16 +220,17 @@ def test_sigint_stops_cleanly_with_results_and_summary(fmus, tmp_path):
             time.sleep(0.05)
         else:
             pytest.fail("no rows reached results.csv within 30 s")
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(sig)
         stdout, stderr = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    assert proc.returncode == 0, stderr
-    assert "Traceback" not in stderr and stdout.startswith("interrupted by the user")
+    assert proc.returncode == 128 + sig, stderr
+    assert "Traceback" not in stderr and stdout.startswith(reason)
     s = summary_of(out)
-    assert s["stop_reason"] == "interrupted by the user" and 0 < s["steps"] < 10 ** 8
+    assert s["stop_reason"] == reason and 0 < s["steps"] < 10 ** 8
+    assert s["stop_kind"] == "interrupted" and "signal" not in s
     text = csv.read_text()
     assert text.endswith("\n")                          # flushed, last row complete
     data = read_csv(csv)

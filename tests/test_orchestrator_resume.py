@@ -149,7 +149,7 @@ def test_sigint_keeps_a_checkpoint_and_resume_completes_identically(reference, t
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    assert proc.returncode == 0, stderr
+    assert proc.returncode == 130, stderr
     assert stdout.startswith("interrupted by the user") and f"--resume {out}" in stdout
     s = summary_of(out)
     assert s["stop_reason"] == "interrupted by the user" and s["checkpoint"] == str(out / "checkpoint.json")
