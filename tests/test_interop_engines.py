@@ -13,7 +13,7 @@ when ``init()`` names it and each component binds its own set: the .ssv values a
 explicitly; fmpy.ssp ignores parameter bindings (the .ssv values go in its ``parameter_set``),
 starts connections at 0 (set from the initial outputs instead) and labels each row with the
 start time of its step (shifted).  Each adapter reads every .ssv parameter back from the engine
-after the run: 75 values, all equal to the files, or the run fails.
+after the run (all 75 values of ariane4's .ssv files): equal to the files, or the run fails.
 
 Tolerances, derived from the coupling schemes:
 
@@ -118,8 +118,10 @@ def test_jacobi_engine_equals_our_jacobi_bitwise(runs, engine):
     assert SCHEME[engine] == "Jacobi"
     assert len(res.time) == STOP_TIME
     np.testing.assert_array_equal(res.time, ours.time)
-    # every .ssv parameter read back from the engine equals the file (75 in ariane4)
-    assert res.parameters_checked == ours.parameters_checked == 75
+    # every .ssv parameter was read back from the engine and equals the file
+    ssv_files = (REPO / "ssp" / "ariane4" / "resources").glob("*.ssv")
+    in_files = sum(f.read_text().count("<ssv:Parameter ") for f in ssv_files)
+    assert res.parameters_checked == ours.parameters_checked == in_files > 0
     for name in OUTPUTS:
         np.testing.assert_array_equal(res.values[name], ours.values[name], err_msg=f"{engine}: {name}")
 

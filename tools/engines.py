@@ -211,9 +211,10 @@ def read_ssp(path: str | os.PathLike, work_dir: str | os.PathLike) -> Ssp:
 # --- one session per engine: step(n), read(names) --------------------------------------------
 
 class _Libcosim:
-    """One libcosim execution of the SSD folder ``folder``, fixed step ``ns`` nanoseconds."""
+    """One libcosim execution of the SSD folder ``folder``, fixed step ``ns`` nanoseconds; with
+    ``observe`` a last-value observer (it reads every variable of every FMU after each step)."""
 
-    def __init__(self, folder: Path, ns: int):
+    def __init__(self, folder: Path, ns: int, observe: bool = True):
         from libcosimpy._internal import get_last_error_message
         from libcosimpy.CosimExecution import CosimExecution
         from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -225,8 +226,10 @@ class _Libcosim:
             raise EngineError(f"libcosim refused the SSP: {get_last_error_message()}") from None
         self.index = {s.name.decode(): s.index for s in self.ex.slave_infos()}
         self.vars = {n: {v.name.decode(): v for v in self.ex.slave_variables(i)} for n, i in self.index.items()}
-        self.obs = CosimObserver.create_last_value()     # observes every variable of every slave
-        self.ex.add_observer(self.obs)
+        self.obs = None
+        if observe:
+            self.obs = CosimObserver.create_last_value()
+            self.ex.add_observer(self.obs)
 
     def set_initial(self, name: str, value: float) -> None:
         comp, _, var = name.partition(".")
@@ -252,7 +255,7 @@ class _Libcosim:
         del self.obs, self.ex
 
 
-def _open_libcosim(ssp: Ssp, step_size: float) -> _Libcosim:
+def _open_libcosim(ssp: Ssp, step_size: float, observe: bool = True) -> _Libcosim:
     ns = round(step_size * 1e9)                  # libcosim counts time in integer nanoseconds
     if abs(ns * 1e-9 - step_size) > 1e-12 * step_size:
         raise EngineError(f"libcosim: step {step_size} s is not a whole number of nanoseconds")
@@ -277,7 +280,7 @@ def _open_libcosim(ssp: Ssp, step_size: float) -> _Libcosim:
         values = {f"{se}.{sc}": v for (se, sc, _, _), v in
                   zip(dropped, probe.read([f"{c[0]}.{c[1]}" for c in dropped]))}
         probe.close()
-    session = _Libcosim(ssp.folder, ns)
+    session = _Libcosim(ssp.folder, ns, observe)
     for se, sc, ee, ec in dropped:
         session.set_initial(f"{ee}.{ec}", values[f"{se}.{sc}"])
     return session
@@ -364,9 +367,9 @@ class _Ours:
         self.m.terminate()
 
 
-def _open(engine: str, ssp: Ssp, step_size: float, watch: list[str]):
+def _open(engine: str, ssp: Ssp, step_size: float, watch: list[str], record: bool = True):
     if engine == "libcosim":
-        return _open_libcosim(ssp, step_size)
+        return _open_libcosim(ssp, step_size, observe=record)
     if engine == "ecos":
         return _Ecos(ssp, step_size)
     if engine in ("ours-jacobi", "ours-gauss-seidel"):
@@ -472,9 +475,11 @@ def run(engine: str, ssp_path, outputs: list[str], stop_time: float, step_size: 
 
 def bench(engine: str, ssp_path, steps: int = 3000, repeats: int = 3, step_size: float | None = None,
           warmup: int = 50) -> float:
-    """Best of ``repeats`` of microseconds per macro step over ``steps`` steps (no recording:
-    the engine's own stepping loop; fmpy.ssp records every connector, it cannot be told not to).
-    The set-up (loading, instantiation, initialisation) is not timed."""
+    """Best of ``repeats`` of microseconds per macro step over ``steps`` steps, after ``warmup``
+    steps.  No recording: the engine's own stepping loop (libcosim without observer, ecos without
+    listener; fmpy.ssp records every connector, it cannot be told not to; ours reads the
+    connected outputs only).  The set-up (loading,
+    instantiation, initialisation) is not timed."""
     best = float("inf")
     with tempfile.TemporaryDirectory(prefix=f"engines-bench-{engine}-") as tmp:
         ssp = read_ssp(ssp_path, tmp)
@@ -484,7 +489,7 @@ def bench(engine: str, ssp_path, steps: int = 3000, repeats: int = 3, step_size:
                 _, wall = _fmpy_ssp(ssp, h, ssp.start_time + steps * h)
                 best = min(best, wall / steps)
             return best * 1e6
-        session = _open(engine, ssp, h, [])
+        session = _open(engine, ssp, h, [], record=False)
         try:
             session.step(warmup)
             for _ in range(repeats):
