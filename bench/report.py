@@ -1,12 +1,16 @@
 #!/usr/bin/env python3
 """Run the benchmark scripts and write docs/performance.md (``make bench``).
 
-    python bench/report.py [--out docs/performance.md] [--quick]
+    python bench/report.py [--out docs/performance.md] [--quick] [--full-cases]
 
 Each script runs in its own process (pythonfmu FMUs: one Python per process) and its printed
 table goes into the report under a heading, after a header with the machine, the versions and
 the date.  The text around the tables (targets, verdicts, where the time goes) is in
 ``bench/performance_notes.md`` and is copied in as it is.
+
+The full cases (Ariane-4 to 3 deg/s, Ariane-5 to 6 deg/s: ~6 and ~30 min) run only with
+``--full-cases``; their tables are kept in ``bench/full_cases.md`` (with the date they were
+measured) and copied into every report.
 """
 from __future__ import annotations
 
@@ -21,11 +25,19 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
-BENCHES = [
-    ("Physics core (`bench/core_bench.py`)", ["core_bench.py"]),
-    ("FMI layer per FMU (`bench/fmu_bench.py`)", ["fmu_bench.py", "--no-shim-probe"]),
-    ("Co-simulation master (`bench/master_bench.py`, `ssp/ariane4.ssp`)", ["master_bench.py", "--steps", "3000"]),
+BENCHES = [  # (heading, script and options, extra options for --quick)
+    ("Physics core (`bench/core_bench.py`)", ["core_bench.py"], []),
+    ("FMI layer per FMU (`bench/fmu_bench.py`)", ["fmu_bench.py", "--no-shim-probe"], ["--steps", "100", "--repeats", "2"]),
+    ("1. Cases: µs per macro step, real-time factor, breakdown (`bench/cases_bench.py`)",
+     ["cases_bench.py"], ["--quick"]),
+    ("2. Co-simulation against one monolithic loop (`bench/monolithic_bench.py`)", ["monolithic_bench.py"], ["--quick"]),
+    ("3a. Our master against fmpy.ssp (`bench/master_bench.py`, `ssp/ariane4.ssp`)",
+     ["master_bench.py", "--steps", "3000"], ["--steps", "300"]),
+    ("3b. Other engines on the same SSP and FMUs (`bench/engines_bench.py`)", ["engines_bench.py"], ["--quick"]),
+    ("4. Memory against run length, cost of recording (`bench/memory_bench.py`)", ["memory_bench.py"], ["--quick"]),
 ]
+FULL_CASES = HERE / "full_cases.md"
+FENCED = {"core_bench.py", "master_bench.py"}   # print plain text tables (the others: markdown)
 
 
 def machine() -> str:
@@ -42,10 +54,23 @@ def machine() -> str:
             f"CPython {platform.python_version()}; {versions}")
 
 
+def run_script(cmd: list[str]) -> str:
+    """Run ``bench/<cmd[0]> cmd[1:]`` in its own process; its stdout (markdown), or the error."""
+    print(f"running {' '.join(cmd)} ...", file=sys.stderr)
+    out = subprocess.run([sys.executable, str(HERE / cmd[0]), *cmd[1:]], capture_output=True,
+                         text=True, cwd=REPO)
+    text = out.stdout.strip() or "(no output)"
+    if out.returncode:
+        text += f"\n\n(exit status {out.returncode}: {out.stderr.strip().splitlines()[-1:]})"
+    return text + "\n"
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=REPO / "docs" / "performance.md")
     p.add_argument("--quick", action="store_true", help="fewer steps (a smoke run)")
+    p.add_argument("--full-cases", action="store_true",
+                   help="also run the full Ariane-4 and Ariane-5 cases (~40 min) and keep their tables")
     args = p.parse_args(argv)
     parts = ["# Performance", "",
              f"Measured {datetime.date.today().isoformat()} on {machine()}.",
@@ -54,17 +79,22 @@ def main(argv=None) -> int:
     notes = HERE / "performance_notes.md"
     if notes.is_file():
         parts += [notes.read_text().rstrip(), ""]
-    for title, cmd in BENCHES:
-        cmd = list(cmd)
-        if args.quick and cmd[0] == "master_bench.py":
-            cmd = ["master_bench.py", "--steps", "300"]
-        print(f"running {' '.join(cmd)} ...", file=sys.stderr)
-        out = subprocess.run([sys.executable, str(HERE / cmd[0]), *cmd[1:]], capture_output=True,
-                             text=True, cwd=REPO)
-        parts += [f"## {title}", "", "```", (out.stdout.strip() or "(no output)")]
-        if out.returncode:
-            parts += [f"(exit status {out.returncode}: {out.stderr.strip().splitlines()[-1:]})"]
-        parts += ["```", ""]
+    for title, cmd, quick in BENCHES:
+        if not (HERE / cmd[0]).is_file():
+            continue
+        cmd = [cmd[0], *quick] if args.quick and quick else list(cmd)
+        text = run_script(cmd)
+        parts += [f"## {title}", "", f"```\n{text}```\n" if cmd[0] in FENCED else text]
+    if args.full_cases:
+        tables = [f"Measured {datetime.date.today().isoformat()} with `python bench/report.py --full-cases` "
+                  f"on {machine()}.", ""]
+        for case in ("ariane4", "ariane5"):
+            tables += [run_script(["full_case.py", "--case", case, *(["--quick"] if args.quick else [])]), ""]
+        if not args.quick:
+            FULL_CASES.write_text("\n".join(tables))
+        parts += ["## 5. Full cases (`bench/full_case.py`)", "", *tables]
+    elif FULL_CASES.is_file():
+        parts += ["## 5. Full cases (`bench/full_case.py`)", "", FULL_CASES.read_text().rstrip(), ""]
     args.out.write_text("\n".join(parts) + "\n")
     print(f"wrote {args.out}", file=sys.stderr)
     return 0

@@ -402,12 +402,6 @@ def test_target_loads_nontrivial(cases):
     assert 0.1 * (cs["radius"] / d) ** 2 < rel < 10 * (cs["radius"] / d) ** 2
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError,
-                   reason="TargetModel.coil_field_at passes the signed ampere-turns N I as the "
-                          "'turns' argument of coil.loop_field_and_jacobian / loop_moment, which "
-                          "require turns > 0: a negative coil current (allowed by ChaserModel and "
-                          "the chaser FMU, 'positive: moment along +axis') raises ValueError "
-                          "'turns must be a finite number > 0' in the target's loads")
 @pytest.mark.parametrize("coil", ["exact", "dipole"])
 def test_negative_ampere_turns(cases, coil):
     """A reversed current is a reversed axis: the field flips sign, and the MTT torque and force

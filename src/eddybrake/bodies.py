@@ -226,9 +226,9 @@ class TargetModel:
     def coil_field_at(self, r_N: Vec3, centre_N: Vec3, axis_N: Vec3) -> tuple[Vec3, Mat3]:
         """Coil field [T] and its Jacobian [T/m] at ``r_N`` for a coil at ``centre_N``, ``axis_N``."""
         if self.coil_field == "exact":
-            return loop_field_and_jacobian(self.coil_ampere_turns_A, 1.0, self.coil_radius_m,
+            return loop_field_and_jacobian(1.0, self.coil_ampere_turns_A, self.coil_radius_m,
                                            centre_N, axis_N, r_N)
-        m = loop_moment(self.coil_ampere_turns_A, 1.0, self.coil_radius_m, axis_N)
+        m = loop_moment(1.0, self.coil_ampere_turns_A, self.coil_radius_m, axis_N)  # N I as the current: may be < 0
         return dipole_field_and_jacobian(m, (r_N[0] - centre_N[0], r_N[1] - centre_N[1], r_N[2] - centre_N[2]))
 
     def loads(self, t: float, s) -> tuple[Vec3, Vec3]:
@@ -459,7 +459,7 @@ class ChaserModel:
         self.F_tc_N, self.T_tc_N = tuple(F_tc_N), tuple(T_tc_N)
 
     def loads(self, t: float, s) -> tuple[Vec3, Vec3]:
-        """Force (ECI) and torque (chaser axes) at an RK4 stage.
+        r"""Force (ECI) and torque (chaser axes) at an RK4 stage.
 
         .. math::
             \vec F = m_c \vec g(\vec r) + \vec F_{man} + \vec F_{tc}, \qquad
