@@ -43,6 +43,11 @@ Tolerances, derived from the coupling schemes:
   Jacobi engines.  The absolute positions r_TN_N, r_CN_N (orbital rates 7.5 km/s) are compared
   through the relative position.
 
+An FMU error (a negative target mass: fmi2Error from fmi2ExitInitializationMode) is reported
+differently by each engine: ours and fmpy.ssp stop with the FMU's status and message, libcosim
+aborts the process (it throws from a worker thread), ecos goes on stepping; the adapter then
+finds our FMU's ``fmi_status`` = 3 after the run.
+
 ecospy needs Debian's ``libtbb12``: without it ``import ecospy`` raises OSError and the ecos
 tests are skipped with that reason, unless the environment variable CI is set (then they fail).
 """
@@ -51,6 +56,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -59,7 +65,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from tools.engines import SCHEME, run_isolated  # noqa: E402
+from tools.engines import SCHEME, EngineError, run_isolated  # noqa: E402
 
 ARIANE4 = REPO / "ssp" / "ariane4.ssp"
 STOP_TIME = 600.0
@@ -154,3 +160,39 @@ def test_our_gauss_seidel_within_one_step_lag_of_a_jacobi_engine(runs, engine):
         assert diff <= lag_bound, f"{name}: |GS - Jacobi| = {diff:.3g} > 2 h max|y'| = {lag_bound:.3g}"
     # and the schemes do differ (the chaser's inputs are one step ahead in Gauss-Seidel)
     assert np.max(np.abs(rel_gs - rel_j)) > 0.0
+
+
+@pytest.fixture(scope="module")
+def refused_ssp(tmp_path_factory):
+    """ariane4.ssp with a target mass of -5 kg: TargetBody returns fmi2Error from
+    fmi2ExitInitializationMode with the message ``parameter mass_kg must be > 0 kg``."""
+    out = tmp_path_factory.mktemp("refused") / "ariane4_negative_mass.ssp"
+    with zipfile.ZipFile(ARIANE4) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "resources/target.ssv":
+                text = data.decode()
+                assert text.count('name="mass_kg"><ssv:Real value="2154.0"') == 1
+                data = text.replace('name="mass_kg"><ssv:Real value="2154.0"',
+                                    'name="mass_kg"><ssv:Real value="-5.0"').encode()
+            dst.writestr(item, data)
+    return out
+
+
+@pytest.mark.parametrize("engine,expected", [
+    # ours and fmpy.ssp stop with the FMU's status and message
+    ("ours-jacobi", "fmi2ExitInitializationMode at t = 0 s returned error: target: parameter mass_kg must be > 0 kg"),
+    ("fmpy-ssp", "fmi2ExitInitializationMode failed"),
+    # libcosim throws from a worker thread: the process aborts (SIGABRT), message on stderr
+    ("libcosim", "Model error: target: parameter mass_kg must be > 0 kg, got -5.0"),
+    # ecos goes on stepping the failed FMU; the adapter finds fmi_status = 3 after the run
+    ("ecos", "an FMU returned fmi2Error and the engine went on: target.fmi_status = 3"),
+])
+def test_how_each_engine_reports_an_fmu_error(refused_ssp, engine, expected):
+    if engine == "ecos" and _ecos_missing() is not None and not os.environ.get("CI"):
+        pytest.skip(f"ecospy cannot be imported (Debian libtbb12 missing?): {_ecos_missing()}")
+    with pytest.raises(EngineError) as err:
+        run_isolated(engine, refused_ssp, ["target.omega_TN_T.x"], 3.0)
+    assert expected in str(err.value)
+    if engine == "libcosim":
+        assert "exited with status -6" in str(err.value)

@@ -26,12 +26,16 @@ does what a user of that engine would do, and says so in :data:`WORKAROUNDS`:
   loop radius that way).  Those values are constants fixed at initialisation, so the adapter
   drops those connections from a copy of the SSD, runs one throw-away libcosim execution for one
   step to read the values, and gives them to the receiving inputs as initial values
-  (``real_initial_value``) of the real execution.  Times are integer nanoseconds.
+  (``real_initial_value``) of the real execution.  Times are integer nanoseconds.  An FMU that
+  returns fmi2Error in initialisation makes libcosim throw from a worker thread: the process
+  aborts (``terminate called after throwing an instance of 'cosim::error'``).
 * **ecos** (``EcosSimulation(ssp_path=...)``) reads the parameter sets of the SSD but applies one
   of them only when ``init(parameter_set=NAME)`` names it; each of our components binds its own
   set (``controller``, ``target``, ``chaser``), so at most one would be applied.  The adapter
   reads the .ssv files itself and sets every value explicitly (``set_real("target::mass_kg",
-  ...)``) before ``init()``.  Connections from calculated parameters work.
+  ...)``) before ``init()``.  Connections from calculated parameters work.  ecos goes on after
+  an FMU returned fmi2Error (in initialisation or a step): the adapter reads our FMUs'
+  ``fmi_status`` after the run and raises.
 * **fmpy.ssp.simulate_ssp** ignores parameter bindings: the adapter passes the .ssv values as its
   ``parameter_set`` argument (names ``component.variable``).  It starts every connection at 0.0
   (our controller then refuses a chaser mass of 0 kg), reads only ``output`` connectors after a
@@ -40,16 +44,16 @@ does what a user of that engine would do, and says so in :data:`WORKAROUNDS`:
   so that before the first step every connection (both ends) takes the initial value of its
   start connector, and shifts the times by one step.
 
-After the first step each adapter reads back every parameter of the .ssv files from the engine
-and compares it with the file (:attr:`Run.parameters_checked`): a parameter an engine did not
-apply is an error, not a silent difference.  The adapters do not convert units: :func:`read_ssp`
-refuses an SSP whose connections or parameter values would need a unit conversion or a linear
-transformation (ours is the only engine here that does them).
+After the run each adapter reads back every parameter of the .ssv files from the engine and
+compares it with the file (:attr:`Run.parameters_checked`): a parameter an engine did not apply
+is an error, not a silent difference.  The adapters do not convert units: :func:`read_ssp`
+refuses an SSP whose connections or parameter values would need a unit conversion, or whose
+connections carry a transformation (our master does both).
 
 pythonfmu FMUs run the FMU's Python code in the host process: in a Python host (all engines
 here) the binary uses the host's interpreter, no ``LD_PRELOAD`` is needed.  All FMUs of a
-process share that interpreter and its ``sys.modules``, which is why ``run_isolated`` gives each
-engine a process of its own.
+process share that interpreter and its ``sys.modules``; that, and libcosim's abort on an FMU
+error, is why ``run_isolated`` gives each engine a process of its own.
 """
 from __future__ import annotations
 
@@ -101,7 +105,9 @@ class EngineError(RuntimeError):
 class Component:
     name: str
     fmu: Path                                    # extracted FMU file
-    kinds: dict[str, str]                        # connector name -> kind
+    kinds: dict[str, str]                        # connector name -> kind (input, output, ...)
+    types: dict[str, str]                        # FMU variable name -> Real, Integer, Boolean, String
+    units: dict[str, str | None]                 # FMU variable name -> unit
     parameters: dict[str, float | int | bool | str] = field(default_factory=dict)
 
 
@@ -124,27 +130,22 @@ _VALUE_TYPES = {"Real": float, "Integer": int, "Boolean": lambda s: s.strip() in
                 "String": str}
 
 
-def _parameter_set(root: ET.Element, where: str, fmu_units: dict[str, str | None]) -> dict:
-    values = {}
-    for p in root.iterfind("ssv:Parameters/ssv:Parameter", _NS):
+def _parameter_set(pset: ET.Element):
+    """(name, type, value, unit) of each parameter of an ssv:ParameterSet element."""
+    for p in pset.iterfind("ssv:Parameters/ssv:Parameter", _NS):
         (typed,) = list(p)
         kind = typed.tag.rpartition("}")[2]
         if kind not in _VALUE_TYPES:
-            raise ValueError(f"{where}: parameter {p.get('name')}: type {kind} not supported")
-        unit = typed.get("unit")
-        if kind == "Real" and unit is not None and unit != fmu_units.get(p.get("name"), unit):
-            raise ValueError(f"{where}: parameter {p.get('name')} in {unit}, the FMU uses "
-                             f"{fmu_units[p.get('name')]}: needs a unit conversion")
-        values[p.get("name")] = _VALUE_TYPES[kind](typed.get("value"))
-    return values
+            raise ValueError(f"parameter {p.get('name')}: type {kind} not handled")
+        yield p.get("name"), kind, _VALUE_TYPES[kind](typed.get("value")), typed.get("unit")
 
 
 def read_ssp(path: str | os.PathLike, work_dir: str | os.PathLike) -> Ssp:
     """Unpack ``path`` (``.ssp`` archive or folder) into ``work_dir`` and read what the adapters
     need: components, connectors, connections, component-level parameter bindings (.ssv files or
     inline sets, ``prefix``), the OSP step size.  Raises ``ValueError`` for what the adapters do
-    not handle: system-level bindings, ``sourceBase="component"``, unit conversions, linear or
-    other transformations on connections."""
+    not handle: system-level bindings, ``sourceBase="component"``, a unit that differs from the
+    FMU variable's (a conversion), transformations on connections."""
     from fmpy import read_model_description
 
     path, work_dir = Path(path), Path(work_dir)
@@ -164,38 +165,41 @@ def read_ssp(path: str | os.PathLike, work_dir: str | os.PathLike) -> Ssp:
         if el.tag != f"{{{_NS['ssd']}}}Component":
             raise ValueError(f"{ssd_file}: only FMU components are handled, found {el.tag}")
         name = el.get("name")
-        fmu = folder / el.get("source")
-        md = read_model_description(str(fmu))
-        fmu_units = {v.name: v.unit for v in md.modelVariables}
-        kinds, units = {}, {}
+        md = read_model_description(str(folder / el.get("source")))
+        fmu_unit = {v.name: v.unit for v in md.modelVariables}
+        comp = Component(name, folder / el.get("source"), {}, {v.name: v.type for v in md.modelVariables},
+                         fmu_unit)
         for c in el.iterfind("ssd:Connectors/ssd:Connector", _NS):
-            kinds[c.get("name")] = c.get("kind")
+            comp.kinds[c.get("name")] = c.get("kind")
             real = c.find("ssc:Real", _NS)
-            units[c.get("name")] = None if real is None else real.get("unit")
-        comp = Component(name, fmu, kinds)
-        comp.units = units
+            unit = None if real is None else real.get("unit")
+            if unit is not None and unit != fmu_unit.get(c.get("name")):
+                raise ValueError(f"{ssd_file}: connector {name}.{c.get('name')} in {unit}, the FMU "
+                                 f"uses {fmu_unit.get(c.get('name'))}: needs a unit conversion")
         for b in el.iterfind("ssd:ParameterBindings/ssd:ParameterBinding", _NS):
             if b.get("sourceBase", "SSD") != "SSD":
                 raise ValueError(f"{ssd_file}: {name}: sourceBase={b.get('sourceBase')} not handled")
-            prefix = b.get("prefix", "")
             if b.get("source"):
-                ssv_file = folder / b.get("source")
-                pset, where = ET.parse(ssv_file).getroot(), str(ssv_file)
+                where = folder / b.get("source")
+                pset = ET.parse(where).getroot()
             else:
-                pset = b.find("ssd:ParameterValues/ssv:ParameterSet", _NS)
                 where = f"{ssd_file}: {name}: inline parameter set"
-            values = _parameter_set(pset, where, {k[len(prefix):]: u for k, u in fmu_units.items()
-                                                  if k.startswith(prefix)})
-            comp.parameters.update({prefix + k: v for k, v in values.items()})
+                pset = b.find("ssd:ParameterValues/ssv:ParameterSet", _NS)
+            for pname, kind, value, unit in _parameter_set(pset):
+                var = b.get("prefix", "") + pname
+                if comp.types.get(var) != kind:
+                    raise ValueError(f"{where}: {name} has no {kind} variable '{var}'")
+                if unit is not None and unit != fmu_unit[var]:
+                    raise ValueError(f"{where}: parameter {var} in {unit}, the FMU uses "
+                                     f"{fmu_unit[var]}: needs a unit conversion")
+                comp.parameters[var] = value            # a later binding overrides
         components[name] = comp
     connections = []
     for c in system.iterfind("ssd:Connections/ssd:Connection", _NS):
-        if len(c):
-            raise ValueError(f"{ssd_file}: connection {c.get('startElement')}.{c.get('startConnector')}"
-                             " has a transformation: not handled")
         conn = (c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
-        u0 = components[conn[0]].units.get(conn[1])
-        u1 = components[conn[2]].units.get(conn[3])
+        if len(c):
+            raise ValueError(f"{ssd_file}: connection {conn[0]}.{conn[1]} has a transformation: not handled")
+        u0, u1 = components[conn[0]].units.get(conn[1]), components[conn[2]].units.get(conn[3])
         if u0 != u1:
             raise ValueError(f"{ssd_file}: connection {conn[0]}.{conn[1]} [{u0}] -> {conn[2]}.{conn[3]} "
                              f"[{u1}] needs a unit conversion")
@@ -212,7 +216,7 @@ def read_ssp(path: str | os.PathLike, work_dir: str | os.PathLike) -> Ssp:
 
 class _Libcosim:
     """One libcosim execution of the SSD folder ``folder``, fixed step ``ns`` nanoseconds; with
-    ``observe`` a last-value observer (it reads every variable of every FMU after each step)."""
+    ``observe`` a last-value observer to read values from (none when benchmarking)."""
 
     def __init__(self, folder: Path, ns: int, observe: bool = True):
         from libcosimpy._internal import get_last_error_message
@@ -304,7 +308,7 @@ class _Ecos:
                 self._set(f"{comp.name}::{name}", value)
         if not self.sim.init(start_time=ssp.start_time):
             raise EngineError(f"ecos: init failed: {EcosLib.get_last_error()}")
-        self.types = {}
+        self.types = {f"{c.name}.{v}": t for c in ssp.components.values() for v, t in c.types.items()}
 
     def _set(self, ident, value):
         setter = {bool: self.sim.set_bool, int: self.sim.set_integer,
@@ -315,21 +319,9 @@ class _Ecos:
         self.sim.step(n)
 
     def read(self, names: list[str]) -> list:
-        out = []
-        for name in names:
-            ident = name.replace(".", "::", 1)
-            getters = [self.types[name]] if name in self.types else [
-                self.sim.get_real, self.sim.get_integer, self.sim.get_bool, self.sim.get_string]
-            for g in getters:
-                try:
-                    out.append(g(ident))
-                    self.types[name] = g
-                    break
-                except Exception:
-                    continue
-            else:
-                raise EngineError(f"ecos: cannot read {ident}")
-        return out
+        getter = {"Real": self.sim.get_real, "Integer": self.sim.get_integer,
+                  "Boolean": self.sim.get_bool, "String": self.sim.get_string}
+        return [getter[self.types[name]](name.replace(".", "::", 1)) for name in names]
 
     def close(self) -> None:
         self.sim.terminate()
@@ -437,6 +429,15 @@ def _check_parameters(engine: str, ssp: Ssp, read) -> int:
     return len(names)
 
 
+def _check_fmu_status(engine: str, ssp: Ssp, read) -> None:
+    """Our FMUs set their Integer ``fmi_status`` to 3 when they returned fmi2Error, and keep it
+    (the error state is sticky).  ecos carries on after fmi2Error: this is how it is noticed."""
+    names = [f"{c.name}.fmi_status" for c in ssp.components.values() if c.types.get("fmi_status") == "Integer"]
+    bad = [f"{n} = {v}" for n, v in zip(names, read(names)) if v != 0]
+    if bad:
+        raise EngineError(f"{engine}: an FMU returned fmi2Error and the engine went on: {', '.join(bad)}")
+
+
 def run(engine: str, ssp_path, outputs: list[str], stop_time: float, step_size: float | None = None,
         work_dir=None) -> Run:
     """Run ``ssp_path`` with ``engine`` from its start time to ``stop_time`` [s] and return the
@@ -465,6 +466,7 @@ def run(engine: str, ssp_path, outputs: list[str], stop_time: float, step_size: 
                 session.step(1)
                 rows[k] = session.read(outputs)
             wall = _time.perf_counter() - t0
+            _check_fmu_status(engine, ssp, session.read)
             checked = _check_parameters(engine, ssp, session.read)
         finally:
             session.close()
@@ -496,6 +498,8 @@ def bench(engine: str, ssp_path, steps: int = 3000, repeats: int = 3, step_size:
                 t0 = _time.perf_counter()
                 session.step(steps)
                 best = min(best, (_time.perf_counter() - t0) / steps)
+            if engine != "libcosim":             # (no observer to read from)
+                _check_fmu_status(engine, ssp, session.read)
         finally:
             session.close()
     return best * 1e6
