@@ -48,6 +48,10 @@ differently by each engine: ours and fmpy.ssp stop with the FMU's status and mes
 aborts the process (it throws from a worker thread), ecos goes on stepping; the adapter then
 finds our FMU's ``fmi_status`` = 3 after the run.
 
+ecos's own command line (``ecos simulate``, a C++ host: the FMUs' shim loads libpython) runs a
+copy of the SSP whose three parameter sets share one name, and agrees with our Jacobi master to
+the 6 decimals of its CSV.
+
 ecospy needs Debian's ``libtbb12``: without it ``import ecospy`` raises OSError and the ecos
 tests are skipped with that reason, unless the environment variable CI is set (then they fail).
 """
@@ -196,3 +200,59 @@ def test_how_each_engine_reports_an_fmu_error(refused_ssp, engine, expected):
     assert expected in str(err.value)
     if engine == "libcosim":
         assert "exited with status -6" in str(err.value)
+
+
+def test_ecos_command_line_a_cpp_host_runs_the_ssp(tmp_path):
+    """ecos's own command line (``ecos simulate``, C++: not a Python host, so our FMUs' shim
+    loads libpython; no ``LD_PRELOAD``) runs ariane4 and agrees with our Jacobi master to the
+    precision of its CSV (6 decimals: |printed - true| <= 0.5e-6, plus one rounding of the
+    double).  It applies one parameter set, named on the command line; as a user would, the
+    copy given to it names the three .ssv sets alike (``name="ariane4"``, valid SSP 1.0 and 2.0)
+    so that ``--parameterSet ariane4`` applies all of them."""
+    import importlib.util
+    import shutil as sh
+    missing = _ecos_missing()
+    if missing is not None:
+        if os.environ.get("CI"):
+            pytest.fail(f"ecospy cannot be imported in CI: {missing}")
+        pytest.skip(f"ecospy cannot be imported (Debian libtbb12 missing?): {missing}")
+    spec = importlib.util.find_spec("ecospy")               # (not imported into this process)
+    exe = tmp_path / "ecos"
+    sh.copy(Path(spec.submodule_search_locations[0]) / "binaries" / "ecos", exe)
+    exe.chmod(0o755)                                        # the wheel does not keep the x bit
+    ssp = tmp_path / "ariane4_one_set.ssp"
+    with zipfile.ZipFile(ARIANE4) as src, zipfile.ZipFile(ssp, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename.endswith(".ssv"):
+                text = data.decode()
+                for comp in ("controller", "target", "chaser"):
+                    text = text.replace(f'version="1.0" name="{comp}"', 'version="1.0" name="ariane4"')
+                assert 'name="ariane4"' in text, item.filename
+                data = text.encode()
+            dst.writestr(item, data)
+    stop = 60.0
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "FMU_LIBPYTHON")}
+    proc = subprocess.run([str(exe), "simulate", "--path", str(ssp), "--stopTime", repr(stop), "--stepSize", "1",
+                           "--parameterSet", "ariane4", "-l", "warn"], capture_output=True, text=True,
+                          cwd=tmp_path, env=env, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    import csv
+    with open(tmp_path / "ariane4_one_set.csv") as f:
+        rows = list(csv.reader(f))
+    header = [h.strip().split("[")[0].replace("::", ".") for h in rows[0]]
+    table = np.array([[float(x) for x in row] for row in rows[1:]])
+    ours = run_isolated("ours-jacobi", ARIANE4, OUTPUTS, stop)
+    times = table[:, header.index("time")]
+    np.testing.assert_array_equal(times, np.arange(0.0, stop + 1.0))
+    # every .ssv value is in ecos's record of the parameters (pointing_law = 2 is not the default)
+    from tools.engines import read_ssp
+    for comp in read_ssp(ARIANE4, tmp_path / "read").components.values():
+        for var, value in comp.parameters.items():
+            got = table[0, header.index(f"{comp.name}.{var}")]
+            assert abs(got - value) <= 0.5e-6 + 4 * np.finfo(float).eps * abs(value), f"{comp.name}.{var}"
+    assert table[-1, header.index("controller.pointing_law")] == 2
+    for name in OUTPUTS:
+        ecos = table[1:, header.index(name)]
+        tol = 0.5e-6 + 4 * np.finfo(float).eps * np.abs(ours.values[name])
+        assert np.all(np.abs(ecos - ours.values[name]) <= tol), name
