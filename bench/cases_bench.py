@@ -155,13 +155,17 @@ def _timed_step(m, acc):
 def measure_case(case: str, steps: int, repeats: int) -> dict:
     """All contenders of the module docstring on ``ssp/<case>.ssp``; us per macro step."""
     from orchestrator.master import Master
-    from orchestrator.monolithic import Monolithic
     from orchestrator.ssp import load
     structure = load(REPO / "ssp" / f"{case}.ssp")
     h = structure.step_size
     masters = {k: Master(structure, step_size=h, record=[]) for k in ("cosim", "instr", "stub")}
     for m in masters.values():
         m.initialize()
+    # imported only now: the FMUs, instantiated first, have put the core they ship (in the SSP) on
+    # sys.path, as in run.py, and the monolithic loop runs the very same modules
+    from orchestrator.monolithic import Monolithic
+    import eddybrake
+    core_from = "the SSP's FMU resources" if "resources" in eddybrake.__file__ else eddybrake.__file__
     mono = {k: Monolithic(structure) for k in ("core", "plain")}
     calls = _calls_per_step(masters["cosim"])
     fmi_acc: dict = {}
@@ -254,7 +258,7 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
             "calls_per_step": calls, "clock_pair_us": c_clock * 1e6, "stub_call_us": c_stub * 1e6,
             "timed_equals_untimed": same_mono, "cosim_equals_monolithic": cosim_vals == mono_vals,
             "max_rel_difference": max(abs(x - y) / max(abs(x), 1e-300) for x, y in zip(cosim_vals, mono_vals)),
-            "fmus": order}
+            "fmus": order, "core_from": core_from}
 
 
 def derive(r: dict) -> dict:
@@ -303,7 +307,8 @@ def format_cases(results: list[dict]) -> str:
                  f"core inputs) {d['glue']:.1f} us; the instrumented master ran at {d['instrumented']:.1f} us/step "
                  f"(clock pair {r['clock_pair_us']:.3f} us, stub call {r['stub_call_us']:.3f} us); "
                  f"timed core loop = untimed: {'yes' if r['timed_equals_untimed'] else 'NO'}; co-simulation = "
-                 f"monolithic at the end: {'bit for bit' if r['cosim_equals_monolithic'] else 'NO, max rel %.1e' % r['max_rel_difference']}")
+                 f"monolithic at the end: {'bit for bit' if r['cosim_equals_monolithic'] else 'NO, max rel %.1e' % r['max_rel_difference']}"
+                 f"; core code (FMUs and monolithic loop alike) from {r['core_from']}")
     return "\n".join(L)
 
 

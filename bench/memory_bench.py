@@ -11,12 +11,13 @@
    ``results.csv``, so the peak should not grow with N; the table gives the growth per 1000
    steps between the shortest and the longest run.  A run of one step gives the fixed footprint
    (interpreter, numpy/fmpy/lxml imports, three FMUs with their embedded Python).
-2. **Cost of recording**: ``run.py``'s own stepping loop (``run._loop``: stop conditions off,
-   no progress bar) on a master set up as ``run.py`` sets it up, timed in this process, for
-   output intervals of one step, 10 s, 100 s and none (only the last row) - us per macro step,
-   best of ``--repeats`` (the intervals alternate, in a rotating order); recording a row reads
-   the record-only outputs (a second ``fmi2GetReal`` per FMU, and the FMUs' lazy outputs:
-   energies, osculating elements) and writes one CSV line.
+2. **Cost of recording**: the body of ``run.py``'s stepping loop without stop conditions
+   (``do_step``, and every ``every`` steps ``recorder.write(master.time, master.values())``) on
+   masters set up as ``run.py`` sets them up, timed in this process, for output intervals of one
+   step, 10 s, 100 s and none (only the last row) - us per macro step, the four alternating in
+   batches (:func:`recording_cost`); recording a row reads the record-only outputs (a second
+   ``fmi2GetReal`` per FMU, and the FMUs' lazy outputs: energies, osculating elements) and
+   writes one CSV line.
 
 Markdown on stdout.
 """
@@ -88,64 +89,90 @@ def format_memory(case: str, series: dict[str, list[dict]], base: dict) -> str:
 
 
 # ----------------------------------------------------------------------------- recording cost
-def _loop_once(case: str, steps: int, interval: float | None, out_dir: Path) -> dict:
-    """run.py's set-up and stepping loop for ``steps`` steps at ``interval`` (None: last row only);
-    the loop timed (initialisation not)."""
+REC_BATCH = 100     # steps per timed batch (a whole number of every interval below)
+
+
+def recording_cost(case: str, steps: int, repeats: int, work: Path) -> list[dict]:
+    """us per step of run.py's stepping loop at each output interval (see the module docstring).
+
+    One master per interval, set up as ``run.py`` sets it up (``run.prepare``, every output
+    recorded, a ``CsvRecorder``), all stepped in lockstep in batches of :data:`REC_BATCH` steps
+    in a rotating order.  The timed body is ``run._loop``'s without stop conditions:
+    ``master.do_step()`` and, every ``every`` steps, ``recorder.write(master.time,
+    master.values())``.  A round's figure is its median batch, the result the best round."""
+    import collections
+    import statistics
     from orchestrator import run as run_py
     from orchestrator.master import Master
     from orchestrator.recorder import CsvRecorder
     from orchestrator.ssp import load
     h = load(REPO / "ssp" / f"{case}.ssp").step_size
+    n_batches = max(1, steps // REC_BATCH)
+    steps = n_batches * REC_BATCH * repeats + REC_BATCH            # all rounds and a warm-up batch
     stop = steps * h
-    argv = [str(REPO / "ssp" / f"{case}.ssp"), "--no-case-conditions", "--stop-time", repr(stop), "--quiet",
-            "--no-plots", "--output-interval", repr(stop if interval is None else interval)]
-    plan = run_py.prepare(run_py.parse_args(argv))
-    master = Master(plan.structure, step_size=plan.step, start_time=plan.structure.start_time, watch=[])
-    master.initialize(stop_time=plan.stop)
-    rec = CsvRecorder(out_dir / "results.csv", master.record)
-    rec.write(master.time, master.values())
-    t0 = time.perf_counter()
-    run_py._loop(master, rec, plan.conditions, plan.n_steps, plan.every, plan.stop, True)
-    wall = time.perf_counter() - t0
-    rec.close()
-    size = (out_dir / "results.csv").stat().st_size
-    rows, columns = rec.rows, len(master.record)
-    master.terminate()
-    return {"us_per_step": wall / plan.n_steps * 1e6, "rows": rows, "columns": columns,
-            "bytes_per_row": size / max(rows, 1)}
+    intervals = [("every step", h), ("10 s", 10.0), ("100 s", 100.0), ("none (last row only)", stop)]
+    runs = []
+    for i, (label, iv) in enumerate(intervals):
+        argv = [str(REPO / "ssp" / f"{case}.ssp"), "--no-case-conditions", "--stop-time", repr(stop), "--quiet",
+                "--no-plots", "--output-interval", repr(iv)]
+        plan = run_py.prepare(run_py.parse_args(argv))
+        master = Master(plan.structure, step_size=plan.step, start_time=plan.structure.start_time, watch=[])
+        master.initialize(stop_time=plan.stop)
+        rec = CsvRecorder(work / f"rec_{i}.csv", master.record)
+        rec.write(master.time, master.values())
+        runs.append({"label": label, "master": master, "rec": rec, "every": plan.every, "k": 0})
 
+    def batch(r):
+        m, rec, every = r["master"], r["rec"], r["every"]
+        step, write, values = m.do_step, rec.write, m.values
+        k = r["k"]
+        t0 = time.perf_counter()
+        for _ in range(REC_BATCH):
+            step()
+            k += 1
+            if k % every == 0:
+                write(m.time, values())
+        dt = time.perf_counter() - t0
+        r["k"] = k
+        return dt
 
-def recording_cost(case: str, steps: int, repeats: int, work: Path) -> list[dict]:
-    intervals = [("every step", "step"), ("10 s", 10.0), ("100 s", 100.0), ("none (last row only)", None)]
-    from orchestrator.ssp import load
-    h = load(REPO / "ssp" / f"{case}.ssp").step_size
-    best = {label: None for label, _ in intervals}
-    for r in range(repeats):
-        k = r % len(intervals)
-        for label, iv in intervals[k:] + intervals[:k]:
-            out = work / f"rec_{r}"
-            out.mkdir(exist_ok=True)
-            res = _loop_once(case, steps, h if iv == "step" else iv, out)
-            if best[label] is None or res["us_per_step"] < best[label]["us_per_step"]:
-                best[label] = res
+    for r in runs:                                   # warm-up
+        batch(r)
+    per_round = collections.defaultdict(list)
+    for _ in range(repeats):
+        out = collections.defaultdict(list)
+        for b in range(n_batches):
+            j = b % len(runs)
+            for r in runs[j:] + runs[:j]:
+                out[r["label"]].append(batch(r))
+        for label, v in out.items():
+            per_round[label].append(statistics.median(v) / REC_BATCH)
     rows = []
-    none = best["none (last row only)"]["us_per_step"]
-    for label, iv in intervals:
-        b = best[label]
-        per_row = ((b["us_per_step"] - none) * steps / max(b["rows"] - 2, 1)) if iv is not None else None
-        rows.append({"interval": label, **b, "extra_us_per_step": b["us_per_step"] - none, "us_per_row": per_row})
+    none = min(per_round["none (last row only)"]) * 1e6
+    for r in runs:
+        us = min(per_round[r["label"]]) * 1e6
+        r["rec"].close()
+        size = (work / f"rec_{runs.index(r)}.csv").stat().st_size
+        n_rows = r["rec"].rows
+        rows_per_step = 0.0 if r["label"].startswith("none") else 1.0 / r["every"]
+        rows.append({"interval": r["label"], "us_per_step": us, "extra_us_per_step": us - none,
+                     "us_per_row": (us - none) / rows_per_step if rows_per_step else None,
+                     "bytes_per_row": size / max(n_rows, 1), "columns": len(r["master"].record),
+                     "rows_per_1000_steps": 1000.0 * rows_per_step})
+        r["master"].terminate()
     return rows
 
 
 def format_recording(case: str, steps: int, repeats: int, rows: list[dict]) -> str:
-    L = [f"Cost of recording, `{case}`: run.py's stepping loop (`run._loop`, no stop conditions), {steps:,} steps, "
-         f"best of {repeats}, {rows[0]['columns']} columns:", "",
-         "| output interval | rows | us/step | recording adds us/step | us per recorded row | bytes per row |",
-         "|---|---|---|---|---|---|"]
+    L = [f"Cost of recording, `{case}`: run.py's stepping loop without stop conditions, {steps:,} steps per "
+         f"round in batches of {REC_BATCH} (the four intervals alternating), best of {repeats} rounds, "
+         f"{rows[0]['columns']} columns (every output of every FMU):", "",
+         "| output interval | rows per 1000 steps | us/step | recording adds us/step | us per recorded row | "
+         "bytes per row |", "|---|---|---|---|---|---|"]
     for r in rows:
         per_row = f"{r['us_per_row']:.0f}" if r["us_per_row"] is not None else "-"
-        L.append(f"| {r['interval']} | {r['rows']:,} | {r['us_per_step']:.1f} | {r['extra_us_per_step']:+.1f} | "
-                 f"{per_row} | {r['bytes_per_row']:.0f} |")
+        L.append(f"| {r['interval']} | {r['rows_per_1000_steps']:g} | {r['us_per_step']:.1f} | "
+                 f"{r['extra_us_per_step']:+.1f} | {per_row} | {r['bytes_per_row']:.0f} |")
     return "\n".join(L)
 
 
@@ -157,11 +184,11 @@ def main(argv=None) -> int:
                    help="run lengths for the series recording every step")
     p.add_argument("--record-steps", type=int, default=3000)
     p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--quick", action="store_true", help="smoke run: 200 and 2000 steps, 1 repeat")
+    p.add_argument("--quick", action="store_true", help="smoke run: 200 and 2000 steps, 1 round")
     args = p.parse_args(argv)
     if args.quick:
         args.lengths = args.every_step_lengths = "200,2000"
-        args.record_steps, args.repeats = 300, 1
+        args.record_steps, args.repeats = 200, 1
     lengths = [int(x) for x in args.lengths.split(",")]
     every = [int(x) for x in args.every_step_lengths.split(",")]
     from orchestrator.run import case_annotation

@@ -61,7 +61,6 @@ def _conditions(case: str):
 def measure_case(case: str, steps: int, repeats: int) -> dict:
     from orchestrator.conditions import FirstTrue
     from orchestrator.master import Master
-    from orchestrator.monolithic import Monolithic
     from orchestrator.ssp import load
     structure = load(REPO / "ssp" / f"{case}.ssp")
     h = structure.step_size
@@ -70,6 +69,7 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     cond = Master(structure, step_size=h, record=[], watch=names)
     for m in (bare, cond):
         m.initialize()
+    from orchestrator.monolithic import Monolithic   # after the FMUs: the core they ship, as in run.py
     mono = Monolithic(structure)
     sources = {n: cond.value_source(n) for n in names}
     first_stop, first_warning = FirstTrue(stops, sources), FirstTrue(warns, sources)
