@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed-stamp
 CASES  := $(patsubst ssp/%/SystemStructure.ssd,%,$(wildcard ssp/*/SystemStructure.ssd))
 FMU_SOURCES := $(wildcard src/eddybrake/*.py src/fmu_common/*.py src/*_fmu/*.py tools/fmu_*.py tools/fmi2_shim/*)
 
-.PHONY: venv test demo fmus ssp bench validate clean
+.PHONY: venv test conformance demo fmus ssp bench validate clean
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -33,6 +33,12 @@ ssp: $(foreach c,$(CASES),ssp/$(c).ssp)
 
 test: ssp
 	$(PY) -m pytest -q
+
+# FMI/SSP conformance and interoperability alone (also part of `make test`): fmpy validate, the
+# cross-check layout, SSP 1.0 / 2.0 schemas, libcosim, ecos, fmpy.ssp and a C host (docs/interop.md)
+conformance: ssp
+	$(PY) -m pytest -q tests/test_fmu_build.py tests/test_body_fmus.py tests/test_fmu_crosscheck.py \
+	    tests/test_interop_schemas.py tests/test_interop_engines.py tests/test_interop_c_host.py
 
 demo: ssp
 	$(PY) orchestrator/run.py ssp/ariane4.ssp

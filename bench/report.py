@@ -33,7 +33,8 @@ BENCHES = [  # (heading, script and options, extra options for --quick)
     ("2. Co-simulation against one monolithic loop (`bench/monolithic_bench.py`)", ["monolithic_bench.py"], ["--quick"]),
     ("3a. Our master against fmpy.ssp (`bench/master_bench.py`, `ssp/ariane4.ssp`)",
      ["master_bench.py", "--steps", "3000"], ["--steps", "300"]),
-    ("3b. Other engines on the same SSP and FMUs (`bench/engines_bench.py`)", ["engines_bench.py"], ["--quick"]),
+    ("3b. Other engines on the same SSP and FMUs (`bench/engines_bench.py`)",
+     ["engines_bench.py", "--steps", "3000"], ["--steps", "300", "--rounds", "1"]),
     ("4. Memory against run length, cost of recording (`bench/memory_bench.py`)", ["memory_bench.py"], ["--quick"]),
 ]
 FULL_CASES = HERE / "full_cases.md"

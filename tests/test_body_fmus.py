@@ -299,6 +299,11 @@ def test_bad_parameters_give_an_error_status_with_a_message(project_fmus, fmu, n
         fmu_.exitInitializationMode()
     assert exc.value.status == 3          # fmi2Error, not fatal: the host keeps running
     assert any(text in m for s, m in messages if s >= 3), messages
+    # a host that reads every variable after the failure (libcosim's observer does) gets the
+    # start values and no second error about a missing model
+    n_messages = len(messages)
+    fmu_.getReal([v.valueReference for v in md.modelVariables if v.type == "Real"])
+    assert messages[n_messages:] == []
     fmu_.freeInstance()
 
 

@@ -134,6 +134,8 @@ class ChaserBody(FmuSlave):
          self.coil_moment_N) = m.coil_outputs()
 
     def refresh_lazy_outputs(self):
+        if self.model is None:  # initialisation failed (or not done): keep the start values
+            return
         s = self.model.state
         a, e, i = osculating_aei(s[0:3], s[3:6], self.mu_m3_s2)
         self.a_m, self.e, self.i_deg = a, e, i * DEG

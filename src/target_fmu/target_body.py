@@ -169,6 +169,8 @@ class TargetBody(FmuSlave):
 
     def refresh_lazy_outputs(self):
         m = self.model
+        if m is None:          # initialisation failed (or not done): keep the start values
+            return
         s = m.state
         r, v, q, w = s[0:3], s[3:6], s[6:10], s[10:13]
         if self.mu_m3_s2 > 0.0:
