@@ -10,7 +10,10 @@ One macro step of length ``h`` from ``t``:
 * **Jacobi**: all inputs are set from the outputs at ``t``, then every component steps.
 
 Values cross by value reference in one batched ``fmi2GetReal``/``fmi2SetReal`` call per
-component and step, on preallocated ctypes arrays (fmpy's ``getReal`` allocates per call).
+component and step, on preallocated ctypes arrays (fmpy's ``getReal`` allocates per call), through
+bare ctypes prototypes of the three per-step functions whose arguments are ctypes objects made
+once (:meth:`_Slave.bind_step_calls`; fmpy's prototypes convert every argument on every call,
+0.5 us per call).
 Every FMI status other than OK/warning stops the run with an :class:`FMUError` naming the FMU,
 the function, the time and the status.
 """
@@ -30,6 +33,7 @@ from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 from .ssp import SystemStructure
 
 STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
+_FMI2_TRUE = ctypes.c_int(1)      # fmi2Boolean noSetFMUStatePriorToCurrentPoint of fmi2DoStep
 
 
 class FMUError(RuntimeError):
@@ -75,9 +79,21 @@ class _Slave:
         self.unzip = unzip
         f = self.fmu._functions
         self._get, self._set, self._do = f["fmi2GetReal"], f["fmi2SetReal"], f["fmi2DoStep"]
+        self._comp = None
         self.in_vr = self.in_buf = self.out_vr = self.out_buf = None
         self.n_in = self.n_out = 0
         self.n_in_step = self.n_out_step = 0   # the leading entries transferred at every step
+
+    def bind_step_calls(self) -> None:
+        """After ``fmi2Instantiate``: ``_get``, ``_set``, ``_do`` become prototypes without
+        ``argtypes`` of the same C functions, called with ctypes objects only (the instance as a
+        ``c_void_p``, lengths as ``c_size_t``, times as ``c_double``: no Python int or float is
+        ever passed, so nothing is narrowed to a C int), returning the fmi2Status as an int."""
+        bare = ctypes.CFUNCTYPE(ctypes.c_int)
+        f = self.fmu._functions
+        self._comp = ctypes.c_void_p(self.fmu.component)
+        self._get, self._set, self._do = (bare(ctypes.cast(f[name], ctypes.c_void_p).value)
+                                          for name in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
 
     def vr(self, var: str) -> int:
         return self.vars[var].valueReference
@@ -98,6 +114,9 @@ class _Slave:
         self.out_buf = (fmi2Real * self.n_out)()
         self.rec_vr = (fmi2ValueReference * self.n_rec)(*[self.vr(v) for v in recorded])
         self.rec_buf = (fmi2Real * self.n_rec)()
+        size = ctypes.c_size_t
+        self.c_in, self.c_in_step = size(self.n_in), size(self.n_in_step)
+        self.c_out, self.c_out_step, self.c_rec = size(self.n_out), size(self.n_out_step), size(self.n_rec)
 
     def check(self, status: int, function: str, t: float) -> None:
         if status > 1:
@@ -181,6 +200,7 @@ class Master:
                 slave.fmu.instantiate(callbacks=cb, loggingOn=True)
             except Exception as exc:
                 raise FMUError(name, "fmi2Instantiate", self.start_time, 3, str(exc)) from None
+            slave.bind_step_calls()
         self.order = self._step_order()
         self._build_routes()
 
@@ -331,9 +351,8 @@ class Master:
         """Outputs of ``name`` into its buffer and its list (``t``: their time, for messages):
         those that change during the run, or ``every`` one (initialisation)."""
         sl = self.slaves[name]
-        n = sl.n_out if every else sl.n_out_step
-        if n:
-            sl.check(sl._get(sl.fmu.component, sl.out_vr, n, sl.out_buf), what, t)
+        if sl.n_out if every else sl.n_out_step:
+            sl.check(sl._get(sl._comp, sl.out_vr, sl.c_out if every else sl.c_out_step, sl.out_buf), what, t)
             values = sl.out_buf[:]                 # one C-level copy into a list
             if self.check_finite:
                 total = sum(values)                # NaN or inf anywhere makes the sum non-finite
@@ -354,7 +373,7 @@ class Master:
             for di, k, o in (sl.conversions if every else sl.conversions_step):
                 values[di] = k * values[di] + o    # unit conversions and linear transformations
             sl.in_buf[:n] = values
-            sl.check(sl._set(sl.fmu.component, sl.in_vr, n, sl.in_buf), what, self.time)
+            sl.check(sl._set(sl._comp, sl.in_vr, sl.c_in if every else sl.c_in_step, sl.in_buf), what, self.time)
 
     def do_step(self) -> None:
         """Advance every component by one macro step.
@@ -364,18 +383,19 @@ class Master:
         are not rolled back (the run stops)."""
         t, h = self.time, self.step_size
         t1 = self.start_time + (self.steps + 1) * h  # no drift from repeated addition
+        ct, ch, true = ctypes.c_double(t), ctypes.c_double(h), _FMI2_TRUE
         if self.algorithm == "gauss-seidel":
             for name in self.order:
                 self._write(name, "fmi2SetReal")
                 sl = self.slaves[name]
-                sl.check(sl._do(sl.fmu.component, t, h, 1), "fmi2DoStep", t)
+                sl.check(sl._do(sl._comp, ct, ch, true), "fmi2DoStep", t)
                 self._read(name, "fmi2GetReal", t1)   # outputs read here belong to t + h
         else:
             for name in self.order:
                 self._write(name, "fmi2SetReal")
             for name in self.order:
                 sl = self.slaves[name]
-                sl.check(sl._do(sl.fmu.component, t, h, 1), "fmi2DoStep", t)
+                sl.check(sl._do(sl._comp, ct, ch, true), "fmi2DoStep", t)
             for name in self.order:
                 self._read(name, "fmi2GetReal", t1)
         self.steps += 1
@@ -386,7 +406,7 @@ class Master:
         record-only outputs now; the connected ones were read after the step)."""
         for name, sl in self.slaves.items():
             if sl.n_rec:
-                sl.check(sl._get(sl.fmu.component, sl.rec_vr, sl.n_rec, sl.rec_buf), "fmi2GetReal", self.time)
+                sl.check(sl._get(sl._comp, sl.rec_vr, sl.c_rec, sl.rec_buf), "fmi2GetReal", self.time)
                 if self.check_finite:
                     buf = sl.rec_buf
                     for i in range(sl.n_rec):
