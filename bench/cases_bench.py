@@ -70,7 +70,6 @@ def _clock_cost(n=200_000) -> float:
     best = math.inf
     for _ in range(3):
         acc = 0.0
-        t_start = clock()
         for _ in range(n):
             t0 = clock()
             acc += clock() - t0
