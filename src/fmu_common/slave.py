@@ -189,6 +189,9 @@ class FmuSlave(Fmi2Slave):
         self._vr_get = self._vr_set_input = None                # vr tables, built on first use
         self._getters, self._setters = {}, {}                    # compiled per vr list (see below)
         self._inputs_set = False                                 # an input was set since the last step
+        self._inputs_unchecked = False                           # ... by the generic path: check all
+        self._nonfinite_input = False                            # a NaN/inf among the values set
+        self._pending_ranges: list = []                          # (attribute, Range) of inputs set
         self._lazy_stale = True                                  # lazy outputs need a refresh
         self._lazy_vrs: set = set()
         resources = self.resources or ""
@@ -446,7 +449,7 @@ class FmuSlave(Fmi2Slave):
         key = tuple(vrs)
         getter = self._getters.get(key)
         if getter is None:
-            getter = self._compile_transfer(key, self._vr_get, self._getters, setter=False)
+            getter = self._compiled(key, setter=False)
             if getter is None:
                 d = self.__dict__
                 try:
@@ -463,9 +466,14 @@ class FmuSlave(Fmi2Slave):
         key = tuple(vrs)
         setter = self._setters.get(key)
         if setter is None:
-            setter = self._compile_transfer(key, self._vr_set_input, self._setters, setter=True)
+            setter = self._compiled(key, setter=True)
         if setter is not None:
             setter(self.__dict__, values)
+            total = sum(values)                    # NaN or inf anywhere makes it non-finite
+            if total - total != 0.0:
+                self._nonfinite_input = True
+            if setter.ranges:
+                self._pending_ranges += setter.ranges
             self._inputs_set = True
             return
         d, table = self.__dict__, self._vr_set_input
@@ -479,7 +487,7 @@ class FmuSlave(Fmi2Slave):
                 d[slot[0]] = float(value)
             else:
                 d[slot[0]][slot[1]] = float(value)
-        self._inputs_set = True
+        self._inputs_set = self._inputs_unchecked = True
         if rest_vrs:
             super().set_real(rest_vrs, rest_values)
 
@@ -507,12 +515,37 @@ class FmuSlave(Fmi2Slave):
             source = f"def transfer(d):\n    return [{', '.join(items)}]"
         namespace: dict = {}
         exec(compile(source, f"<{cls.__name__} value transfer>", "exec"), {"float": float}, namespace)
-        cache[vrs] = namespace["transfer"]
-        return namespace["transfer"]
+        transfer = namespace["transfer"]
+        return transfer
+
+    def _compiled(self, vrs: tuple, setter: bool):
+        """:meth:`_compile_transfer` for this slave, cached; a setter also carries ``ranges``, the
+        (attribute, Range) checks of the inputs it writes whose range is narrower than finite."""
+        table, cache = (self._vr_set_input, self._setters) if setter else (self._vr_get, self._getters)
+        transfer = self._compile_transfer(vrs, table, cache, setter)
+        if transfer is not None:
+            if setter:
+                written = {table[vr][0] for vr in vrs}
+                transfer.ranges = [(a, c) for a, c in self._range_checks if a in written]
+            cache[vrs] = transfer
+        return transfer
 
     def _check_inputs_fast(self) -> bool:
-        """All inputs finite (one ``isfinite`` of their sum; the per-variable check with its
-        message only when that fails) and the inputs with a range inside it."""
+        """The inputs set since the last step: finite (:meth:`set_real` took one ``sum`` of the
+        values; the per-variable check with its message only when that was not finite) and in
+        range where the range is narrower.  After a set through the generic path: every input."""
+        if not (self._inputs_unchecked or self._nonfinite_input):
+            pending = self._pending_ranges
+            if pending:
+                d = self.__dict__
+                self._pending_ranges = []
+                for a, check in pending:
+                    v = d[a]
+                    if not all(map(check.contains, v)) if type(v) is not float else not check.contains(v):
+                        return self._check([a], validate=False)
+            return True
+        self._inputs_unchecked = self._nonfinite_input = False
+        self._pending_ranges = []
         d = self.__dict__
         total = 0.0
         for a in self._scalar_inputs:
