@@ -864,3 +864,36 @@ def test_eddy_power_is_dissipative(q, w_T, w_C, direction, axis, dist, L, exact)
     _, T = earth.loads(0.0, state)
     T_N = C @ np.array(T)
     assert T_N @ (C @ w_T) <= 1e-12 * np.linalg.norm(T_N) * np.linalg.norm(w_T)
+
+
+def test_chaser_plain_rk4_is_exact_enough_at_the_orbital_rate():
+    """ChaserModel integrates with the paper's plain RK4 by default (conserve_invariants=False).
+    Justification, checked here on the conservation law it would otherwise enforce: a torque-free
+    chaser (no maneuvers, no reactions; point-mass gravity exerts no torque) of the Agora inertia
+    turning at the Ariane-4 line-of-sight rate (1.06e-3 rad/s) plus a small transverse rate keeps
+    its rotational kinetic energy and |H| to 1e-13 relative over 1e4 steps of 1 s (RK4's
+    dissipation there is ~(nu h)^6/72 ~ 1e-20 per step, below round-off).  The projected RK4
+    keeps them within the 1e-9 of the rigid-body tests (its own round-off, ~1e-12 here, is
+    larger than plain RK4's error at this rate)."""
+    import math
+    from eddybrake.bodies import ChaserModel
+    inertia = ((2128.0, 0.0, 0.0), (0.0, 2128.0, 0.0), (0.0, 0.0, 1631.0))
+    w0 = (2e-4, -1e-4, 1.06e-3)
+    c = math.sqrt(0.5)
+    state0 = (7078137.0, -10.0, 0.0, 0.0106, 7504.28, 0.0, c, 0.0, 0.0, c, *w0)
+
+    def invariants(s):
+        w = s[10:13]
+        h = [sum(inertia[i][j] * w[j] for j in range(3)) for i in range(3)]
+        return 0.5 * sum(w[i] * h[i] for i in range(3)), math.sqrt(sum(x * x for x in h))
+
+    k0, h0 = invariants(state0)
+    for conserve in (False, True):
+        m = ChaserModel(1402.0, inertia, state0, conserve_invariants=conserve)
+        assert m.conserve_invariants is conserve
+        for k in range(10_000):
+            m.step(float(k), 1.0)
+        k1, h1 = invariants(m.state)
+        tol = 1e-9 if conserve else 1e-13
+        assert abs(k1 - k0) <= tol * k0 and abs(h1 - h0) <= tol * h0, (conserve, k1 / k0 - 1, h1 / h0 - 1)
+    assert ChaserModel(1402.0, inertia, state0).conserve_invariants is False

@@ -425,12 +425,21 @@ class ChaserModel:
         The coil (baseline of seed 000 sec. II: 1.65 m, 500, 115 A).
     mu, internal_step_s :
         Gravitational parameter (0 = no gravity) and the largest RK4 sub-step.
+    conserve_invariants :
+        ``False`` (default): the paper's plain RK4 (seed 000 eqs 89-93).  ``True``: RK4 projected
+        onto the angular momentum and kinetic energy the loads imply, as the target does
+        (:func:`rigid_body.rk4_step`).  The projection removes RK4's spurious energy loss of about
+        (nu h)^6/72 per step (nu: body-frame nutation rate); the target tumbles at up to 10 deg/s,
+        where that is 0.4 % of the eddy decay, but the controlled chaser turns at about the
+        orbital rate (1e-3 rad/s), where it is ~1e-20 per step, below round-off, and the
+        projection would only cost time (~6 us of the chaser's ~19 us step).
     """
 
     def __init__(self, mass_kg: float, inertia_C: Mat3, state0, coil_offset_C: Vec3 = (0.0, 0.0, 0.0),
                  coil_axis_C: Vec3 = (1.0, 0.0, 0.0), coil_radius_m: float = 1.65,
                  coil_turns: float = 500.0, coil_current_A: float = 115.0,
-                 mu: float = orbit.MU_EARTH, internal_step_s: float = 1.0):
+                 mu: float = orbit.MU_EARTH, internal_step_s: float = 1.0,
+                 conserve_invariants: bool = False):
         self.mass_kg = rigid_body.validate_mass(mass_kg)
         self.inertia_C = rigid_body.validate_inertia(inertia_C, "inertia_C")
         self.inertia_inv_C = rigid_body.inertia_inverse(self.inertia_C, "inertia_C")
@@ -449,6 +458,7 @@ class ChaserModel:
             raise ValueError(f"internal_step_s must be > 0 s, got {internal_step_s!r}")
         self.coil_radius_m, self.coil_turns, self.coil_current_A = coil_radius_m, coil_turns, coil_current_A
         self.mu, self.internal_step_s = mu, internal_step_s
+        self.conserve_invariants = bool(conserve_invariants)
         self.F_man_N = self.T_man_C = self.F_tc_N = self.T_tc_N = (0.0, 0.0, 0.0)
 
     def set_inputs(self, F_man_N: Vec3, T_man_C: Vec3, F_tc_N: Vec3, T_tc_N: Vec3) -> None:
@@ -507,7 +517,7 @@ class ChaserModel:
         s = self.state
         for k in range(n):
             s = rigid_body.rk4_step(s, t + k * dt, dt, self.mass_kg, self.inertia_C,
-                                    self.inertia_inv_C, self.loads)
+                                    self.inertia_inv_C, self.loads, self.conserve_invariants)
         self.state = s
 
     # --- coil outputs (all from :meth:`coil_outputs`, one attitude matrix) -------------------
