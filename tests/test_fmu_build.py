@@ -434,8 +434,8 @@ def test_percent_in_message_is_not_a_format_directive(built):
     assert _escape_percent("50% of %s") == "50%% of %%s"
 
 
-def test_exception_in_step_becomes_error_in_python(tmp_path):
-    """Base class unit test without FMI: an exception in step() is caught and reported."""
+def _initialised_python_oscillator(tmp_path):
+    """The example oscillator's slave as a plain Python object (no FMI), initialised."""
     sys.path.insert(0, str(FIXTURES))
     try:
         import example_oscillator
@@ -446,6 +446,12 @@ def test_exception_in_step_becomes_error_in_python(tmp_path):
     slave.setup_experiment(0.0)
     slave.enter_initialization_mode()
     slave.exit_initialization_mode()
+    return slave
+
+
+def test_exception_in_step_becomes_error_in_python(tmp_path):
+    """Base class unit test without FMI: an exception in step() is caught and reported."""
+    slave = _initialised_python_oscillator(tmp_path)
     assert slave.do_step(0.0, H) is True
 
     def broken(t, h):
@@ -464,16 +470,7 @@ def test_compiled_value_transfer_matches_pythonfmu_generic_access(tmp_path):
     parameter (served by the checked generic setter) all agree."""
     import random
     from pythonfmu import Fmi2Slave
-    sys.path.insert(0, str(FIXTURES))
-    try:
-        import example_oscillator
-        slave = example_oscillator.ExampleOscillator(instance_name="py", resources=str(tmp_path))
-    finally:
-        sys.path.remove(str(FIXTURES))
-        sys.modules.pop("example_oscillator", None)
-    slave.setup_experiment(0.0)
-    slave.enter_initialization_mode()
-    slave.exit_initialization_mode()
+    slave = _initialised_python_oscillator(tmp_path)
     slave.do_step(0.0, H)
     vrs = {v.name: v.value_reference for v in slave.vars.values()}
     outputs = [vr for n, vr in vrs.items() if n.split(".")[0] in ("r", "v", "energy")]

@@ -72,7 +72,7 @@ import math
 
 from . import orbit, rigid_body
 from .coil import dipole_field_and_jacobian, loop_field_and_jacobian, loop_moment
-from .vec import Mat3, Vec3, unit
+from .vec import Mat3, Vec3, quat_to_dcm, unit
 
 #: Earth-field models of :class:`TargetModel`
 EARTH_FIELDS = ("off", "dipole", "igrf")
@@ -543,13 +543,7 @@ class ChaserModel:
         current state in one pass (one attitude matrix instead of six quaternion rotations):
         what the chaser FMU publishes after every step."""
         s = self.state
-        qw, qx, qy, qz = s[6], s[7], s[8], s[9]
-        xx, yy, zz = qx * qx, qy * qy, qz * qz
-        xy, xz, yz = qx * qy, qx * qz, qy * qz
-        wx_, wy_, wz_ = qw * qx, qw * qy, qw * qz
-        a00 = 1.0 - 2.0 * (yy + zz); a01 = 2.0 * (xy - wz_); a02 = 2.0 * (xz + wy_)  # noqa: E702
-        a10 = 2.0 * (xy + wz_); a11 = 1.0 - 2.0 * (xx + zz); a12 = 2.0 * (yz - wx_)  # noqa: E702
-        a20 = 2.0 * (xz - wy_); a21 = 2.0 * (yz + wx_); a22 = 1.0 - 2.0 * (xx + yy)  # noqa: E702
+        (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = quat_to_dcm((s[6], s[7], s[8], s[9]))
         o, n = self.coil_offset_C, self.coil_axis_C
         lx = a00 * o[0] + a01 * o[1] + a02 * o[2]
         ly = a10 * o[0] + a11 * o[1] + a12 * o[2]
