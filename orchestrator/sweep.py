@@ -46,6 +46,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -270,7 +271,10 @@ def run_spec(spec: RunSpec | dict, runs_dir: str, timeout: float | None = None, 
     row = _outcome(spec, proc.returncode, proc.stderr, out_dir, wall)
     if not keep_csv and (out_dir / "results.csv").is_file():
         (out_dir / "results.csv").unlink()
-    if proc.returncode >= 0:                 # a signal (negative status) is not a definite outcome
+    interrupted = proc.returncode < 0 or proc.returncode in (130, 143) or row.get("stop_kind") == "interrupted"
+    if interrupted:                          # killed or interrupted: not an outcome, run it again next time
+        row.update(status="error", error=row.get("error") or f"interrupted (exit status {proc.returncode})")
+    else:
         tmp = out_dir / "row.json.tmp"
         tmp.write_text(json.dumps(row, indent=1, allow_nan=False, default=str) + "\n")
         os.replace(tmp, row_file)
@@ -320,7 +324,7 @@ class DaskExecutor:
         try:
             if self.address is None:
                 self.cluster = LocalCluster(n_workers=self.n_requested, threads_per_worker=1, processes=True,
-                                            dashboard_address=None, silence_logs=logging.ERROR)
+                                            dashboard_address=":0", silence_logs=logging.ERROR)
                 self.client = Client(self.cluster)
             else:
                 self.client = Client(self.address, timeout=10)
@@ -654,6 +658,20 @@ def spectral_radii(tau, h: float, delay: float) -> tuple[float, float]:
     return out[0], out[1]
 
 
+def gate_radius(tau, h: float, delays) -> float:
+    """The stability gate's value: the largest spectral radius of both loops over ``delays``."""
+    return max(max(spectral_radii(tau, h, d)) for d in delays)
+
+
+def _gate_delays(args, nominal: float) -> list[float]:
+    if not args.gate_delays:
+        return [nominal]
+    out = [_number(v, "--gate-delays") for v in args.gate_delays.split(",")]
+    if any(d < 0 for d in out):
+        raise UsageError(f"--gate-delays must be >= 0 s, got {args.gate_delays}")
+    return out
+
+
 # --- constraints (eq 43) -----------------------------------------------------------------------
 
 def constraint_exprs(args) -> list[tuple[str, str]]:
@@ -749,13 +767,14 @@ def plot_vs_params(rows, params, out: Path, y="delta_v_m_s", name="dv_vs_params.
     if not num or not pts:
         return None
     plt = _plt()
+    from matplotlib.ticker import NullFormatter
     n = len(num)
     ncol = min(n, 3)
     fig, axes = plt.subplots((n + ncol - 1) // ncol, ncol, figsize=(4.2 * ncol, 3.4 * ((n + ncol - 1) // ncol)),
                              squeeze=False)
     for ax, p in zip(axes.flat, num):
         for ok, style in ((True, dict(c="tab:blue", label="ran to the end within eq 43")),
-                          (False, dict(c="tab:red", marker="x", label="lost control / violated eq 43"))):
+                          (False, dict(c="tab:red", marker="x", label="stopped: lost control or broke eq 43"))):
             sel = [r for r in pts if isinstance(r.get(p), (int, float))
                    and (r.get("status") == "ok" and r.get("constraints_ok", True) is not False) == ok]
             if sel:
@@ -763,6 +782,11 @@ def plot_vs_params(rows, params, out: Path, y="delta_v_m_s", name="dv_vs_params.
         vals = [r[p] for r in pts if isinstance(r.get(p), (int, float))]
         if min(vals) > 0 and max(vals) / min(vals) > 10:
             ax.set_xscale("log")
+            ax.xaxis.set_minor_formatter(NullFormatter())
+        yv = [r[y] for r in pts if r[y] is not None and r[y] > 0]
+        if yv and len(yv) == len(pts) and max(yv) / min(yv) > 100:
+            ax.set_yscale("log")
+            ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel(p.replace("controller.", ""))
         ax.set_ylabel(y)
         ax.grid(alpha=0.3)
@@ -778,24 +802,53 @@ def plot_vs_params(rows, params, out: Path, y="delta_v_m_s", name="dv_vs_params.
 
 
 def plot_histograms(rows, out: Path, keys=("delta_v_m_s", "dv_per_deg_s", "omega_final_deg_s", "max_abs_eps_r"),
-                    name="histograms.png", title=""):
-    """Histograms of the outcomes of the runs that ran to the end."""
+                    name="histograms.png", title="", groups: dict | None = None):
+    """Histograms of the outcomes of the runs that ran to the end; ``groups`` ({label: rows})
+    draws several sweeps side by side, one row of panels each, on the same x axes."""
     import numpy as np
-    ok = [r for r in rows if r.get("status") == "ok"]
-    keys = [k for k in keys if any(isinstance(r.get(k), (int, float)) for r in ok)]
+    from matplotlib.ticker import MaxNLocator
+    groups = groups or {"": rows}
+    oks = {g: [r for r in rs if r.get("status") == "ok"] for g, rs in groups.items()}
+    keys = [k for k in keys if any(isinstance(r.get(k), (int, float)) for ok in oks.values() for r in ok)]
     if not keys:
         return None
     plt = _plt()
-    fig, axes = plt.subplots(1, len(keys), figsize=(4.0 * len(keys), 3.3), squeeze=False)
-    for ax, k in zip(axes.flat, keys):
-        v = np.array([r[k] for r in ok if isinstance(r.get(k), (int, float))], float)
-        ax.hist(v, bins=max(5, min(30, len(v) // 3)), color="tab:blue", alpha=0.8)
-        ax.set_xlabel(k)
-        ax.set_title(f"mean {v.mean():.4g}, sd {v.std(ddof=1) if len(v) > 1 else 0:.3g}\n"
-                     f"min {v.min():.4g}, max {v.max():.4g} (n={len(v)})", fontsize=8)
-        ax.grid(alpha=0.3)
+    fig, axes = plt.subplots(len(oks), len(keys), figsize=(3.9 * len(keys), 2.9 * len(oks)), squeeze=False,
+                             sharex="col")
+    for row_axes, (g, ok) in zip(axes, oks.items()):
+        for ax, k in zip(row_axes, keys):
+            v = np.array([r[k] for r in ok if isinstance(r.get(k), (int, float))], float)
+            if len(v):
+                ax.hist(v, bins=max(5, min(30, len(v) // 3)), color="tab:blue", alpha=0.8)
+                sd = v.std(ddof=1) if len(v) > 1 else 0.0
+                ax.set_title(f"{g + ': ' if g else ''}mean {v.mean():.5g}, sd {sd:.2g}\n"
+                             f"min {v.min():.5g}, max {v.max():.5g} (n={len(v)})", fontsize=8)
+            ax.xaxis.set_major_locator(MaxNLocator(4))
+            ax.ticklabel_format(axis="x", useOffset=False)
+            ax.grid(alpha=0.3)
+        for ax, k in zip(axes[-1], keys):
+            ax.set_xlabel(k)
     if title:
         fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+    return out / name
+
+
+def plot_rank(table, horizons, kind, stats, out: Path, name="proxy_vs_long.png"):
+    """Proxy at each horizon against the long-run Delta-V, one panel per horizon."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(horizons), figsize=(4.2 * len(horizons), 3.6), squeeze=False)
+    for ax, hz in zip(axes.flat, horizons):
+        pts = [(r.get(f"{kind}@{hz:g}"), r.get("delta_v_m_s@long")) for r in table
+               if isinstance(r.get(f"{kind}@{hz:g}"), float) and isinstance(r.get("delta_v_m_s@long"), float)]
+        ax.scatter([p[0] for p in pts], [p[1] for p in pts], s=22)
+        ax.set_xlabel(f"{kind} over {hz:g} s")
+        ax.set_ylabel("Delta-V of the long run [m/s]")
+        st = stats.get(f"{kind}@{hz:g}", {})
+        ax.set_title(f"Spearman {st.get('spearman', float('nan')):.3f} (n = {len(pts)})", fontsize=9)
+        ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(out / name, dpi=110)
     plt.close(fig)
@@ -840,9 +893,10 @@ def _design_rows(case: Case, points: list[dict], params: list[str], args, execut
         sets = case.expand(p)
         case.check(sets)
         e = case.effective(sets)
-        rd, rp = spectral_radii([e[n] for n in TAU_NAMES], e["h"], e["controller.delay_s"])
+        tau = [e[n] for n in TAU_NAMES]
+        rd, rp = spectral_radii(tau, e["h"], e["controller.delay_s"])
         radii.append((rd, rp))
-        if args.gate and max(rd, rp) > args.rho_max:
+        if args.gate and gate_radius(tau, e["h"], _gate_delays(args, e["controller.delay_s"])) > args.rho_max:
             gated[i] = True
         specs.append(case.spec(sets, args.stop_time, args.output_interval, warn_if=[c for _, c in cons]))
     run_idx = [i for i in range(len(points)) if i not in gated]
@@ -854,7 +908,7 @@ def _design_rows(case: Case, points: list[dict], params: list[str], args, execut
         rows[i] = r
     for i in gated:
         rows[i] = {"run_id": specs[i].key, "status": "gated",
-                   "stop_reason": f"not run: sampled loop spectral radius {max(radii[i]):.6g} > {args.rho_max}"}
+                   "stop_reason": f"not run: a sampled loop's spectral radius > {args.rho_max} (stability gate)"}
     for r, (rd, rp) in zip(rows, radii):
         r["rho_distance"], r["rho_pointing"] = rd, rp
     return _finish_rows(rows, points, params)
@@ -875,6 +929,11 @@ def _save_meta(out: Path, args, **more):
     meta = {k: v for k, v in vars(args).items() if k != "func"}
     meta.update(more)
     meta["argv"] = sys.argv
+    try:                                   # which build the runs used (FMUs are built from the tree)
+        meta["git_head"] = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True,
+                                          text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
     (out / "sweep.json").write_text(json.dumps(meta, indent=1, default=str) + "\n")
 
 
@@ -994,14 +1053,16 @@ def cmd_optimise(args) -> int:
     ev = _Evaluate(base, free, fixed, horizon, args.objective, str(Path(args.runs_dir)), args.timeout, args.keep_csv)
     gate_calls = []
 
+    delays = _gate_delays(args, delay)
+
     def gate(x):
-        rho = max(spectral_radii(ev.tau(x), h, delay))
+        rho = gate_radius(ev.tau(x), h, delays)
         gate_calls.append(rho)
         return rho
 
     bounds = [(math.log10(lo), math.log10(hi))] * len(free)
     x0_log = np.clip([math.log10(x0[i]) for i in free], bounds[0][0], bounds[0][1])
-    init = feasible_population(args.popsize * len(free), free, fixed, bounds[0], h, delay, args.rho_max,
+    init = feasible_population(args.popsize * len(free), free, fixed, bounds[0], h, delays, args.rho_max,
                                args.seed, x0_log)
     history = []
 
@@ -1033,7 +1094,7 @@ def cmd_optimise(args) -> int:
     base_spec = ev.spec([math.log10(x0[i]) for i in free])
     base_row = execute([base_spec], SerialExecutor(), Path(args.runs_dir), quiet=True)[0]  # (usually cached)
     summary = {"best_tau_m": best_tau, "best_objective": float(res.fun), "objective": args.objective,
-               "horizon_s": horizon, "constraints": dict(cons), "rho_max": args.rho_max,
+               "horizon_s": horizon, "constraints": dict(cons), "rho_max": args.rho_max, "gate_delays_s": delays,
                "best_row": best_row, "x0_tau_m": x0, "x0_objective": objective(base_row, horizon, args.objective),
                "x0_row": base_row, "simulated": len(rows), "gate_evaluations": len(gate_calls),
                "gated_out": sum(1 for r in gate_calls if r > args.rho_max), "generations": res.nit,
@@ -1055,13 +1116,13 @@ def cmd_optimise(args) -> int:
     return 0
 
 
-def feasible_population(size: int, free, fixed, bound, h, delay, rho_max, seed, x0=None):
+def feasible_population(size: int, free, fixed, bound, h, delays, rho_max, seed, x0=None):
     """An initial population in log10(tau) that passes the stability gate.
 
     The gate factorises: the distance loop depends on (tau_m1, tau_m2), the pointing loop on
     (tau_m4, tau_m5), tau_m3 on neither.  Each pair is drawn uniformly in the log box and kept when
     its loop's spectral radius is <= rho_max (rejection sampling; about 5 % of each square passes
-    at h = 1 s, delay 2 s); the first member is ``x0``.
+    at h = 1 s, delay 2 s), at every delay of ``delays``; the first member is ``x0``.
     """
     import numpy as np
     rng = np.random.default_rng(seed)
@@ -1074,7 +1135,7 @@ def feasible_population(size: int, free, fixed, bound, h, delay, rho_max, seed, 
         for row in range(size):
             for _ in range(100000):
                 ta, tb = (10 ** pop[row, a], 10 ** pop[row, b])
-                if spectral_radii((ta, tb, 1.0, ta, tb), h, delay)[0] <= rho_max:
+                if all(spectral_radii((ta, tb, 1.0, ta, tb), h, d)[0] <= rho_max for d in delays):
                     break
                 for c in (a, b):
                     if c not in fix_log:
@@ -1182,11 +1243,52 @@ def cmd_rank(args) -> int:
         cand_lines.append(f"| {', '.join(f'{r[n]:g}' for n in TAU_NAMES)} | " + " | ".join(cells)
                           + f" | {r.get('stop_reason@long')} | {cell(r.get('delta_v_m_s@long'), '.4g')} | "
                           f"{cell(r.get('time_to_threshold_s@long'), '.0f')} |")
+    if not args.no_plots:
+        plot_rank(table, horizons, args.objective, stats, out)
     _save_meta(out, args)
     print("\n".join(cand_lines))
     print()
     print("\n".join(lines))
     print(f"-> {out / 'rank.json'}")
+    return 0
+
+
+def cmd_plot(args) -> int:
+    """Redraw the plots of a finished sweep from its results.csv (no run); several tables:
+    their histograms side by side."""
+    if len(args.table) > 1:
+        groups = {}
+        for t in args.table:
+            if not Path(t).is_file():
+                raise UsageError(f"plot: {t}: no such file")
+            groups[Path(t).parent.name] = read_table(Path(t))
+        out = Path(args.out or Path(args.table[0]).parent)
+        out.mkdir(parents=True, exist_ok=True)
+        print(plot_histograms([], out, keys=tuple(args.keys.split(",")), title=args.title, groups=groups,
+                              name="histograms_compared.png"))
+        return 0
+    table = Path(args.table[0])
+    if not table.is_file():
+        raise UsageError(f"plot: {table}: no such file")
+    rows = read_table(table)
+    with open(table, newline="") as f:
+        header = next(csv.reader(f), [])
+    if "status" not in header or "run_id" not in header:
+        raise UsageError(f"plot: {table} is not a sweep table (no run_id/status columns)")
+    params = header[header.index("run_id") + 1:header.index("status")]
+    out = Path(args.out or table.parent)
+    out.mkdir(parents=True, exist_ok=True)
+    made = [plot_vs_params(rows, params, out, y=args.y, name=f"{args.y}_vs_params.png", title=args.title)]
+    if args.histograms:
+        made.append(plot_histograms(rows, out, title=args.title))
+    if any(isinstance(r.get("objective"), (int, float)) for r in rows):
+        made.append(plot_convergence(rows, out))
+        feasible = [r for r in rows if isinstance(r.get("objective"), (int, float)) and r["objective"] < PENALTY]
+        made.append(plot_vs_params(feasible, params, out, y="objective", name="objective_vs_params.png",
+                                   title=args.title))
+    for m in made:
+        if m is not None:
+            print(m)
     return 0
 
 
@@ -1255,6 +1357,9 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--no-constraints", action="store_true", help="no eq 43 checks")
     g.add_argument("--rho-max", type=float, default=0.999, metavar="R",
                    help="stability gate: both sampled loops' spectral radius <= R (default 0.999)")
+    g.add_argument("--gate-delays", metavar="D1,D2", default=None,
+                   help="delays [s] at which the gate must hold (default: the case's delay_s), e.g. 2,3 "
+                        "for a design that stays stable up to 3 s")
 
     p = _Parser(prog="sweep.py", description="\n\n".join(__doc__.split("\n\n")[:3]),
                 formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -1306,11 +1411,26 @@ def parser() -> argparse.ArgumentParser:
                    help="horizon of the long runs (default: the SSD's stopTime, stopped by the goal)")
     s.add_argument("--long-output-interval", type=_positive_float, default=60.0, metavar="S")
     s.set_defaults(func=cmd_rank)
+    s = sub.add_parser("plot", help="redraw the plots of a results.csv", description="Redraw the plots of a "
+                       "finished sweep from its table (the parameter columns are those between run_id and status).")
+    s.add_argument("table", nargs="+", help="a results.csv written by sweep.py (several: compared histograms)")
+    s.add_argument("--keys", default="delta_v_m_s,dv_per_deg_s,omega_final_deg_s",
+                   help="outcomes of the compared histograms")
+    s.add_argument("--out", metavar="DIR", help="folder of the plots (default: the table's)")
+    s.add_argument("--y", default="delta_v_m_s", help="outcome on the y axis (default delta_v_m_s)")
+    s.add_argument("--histograms", action="store_true", help="also the Monte-Carlo histograms")
+    s.add_argument("--title", default="")
+    s.set_defaults(func=cmd_plot)
     return p
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt               # SIGTERM: stop like Ctrl-C (the cluster is closed)
 
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
+    old_term = signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
     except UsageError as exc:
@@ -1323,6 +1443,8 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted; finished runs are kept and skipped next time", file=sys.stderr)
         return 130
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
 
 
 if __name__ == "__main__":

@@ -148,6 +148,8 @@ def test_failing_runs_are_rows_and_rerun_skips_finished_runs(tmp_path):
     assert ok["status"] == "ok" and ok["constraints_ok"] == "False" and ok["violated"] == "eps_r"
     assert 0 < float(ok["first_violation_s"]) < 200 and float(ok["max_abs_eps_r"]) > 1e-5
     assert (out / "dv_vs_params.png").is_file()
+    p = _sweep("plot", str(out / "results.csv"), "--y", "max_abs_eps_r", "--out", str(tmp_path / "replot"))
+    assert p.returncode == 0 and (tmp_path / "replot" / "max_abs_eps_r_vs_params.png").is_file(), p.stderr
     stamps = {d.name: (d / "row.json").stat().st_mtime_ns for d in runs.iterdir()}
     t0 = time.perf_counter()
     p = _sweep(*argv)
@@ -219,9 +221,9 @@ def test_stability_gate_matches_the_guidance_model():
         rd, rp = sweep.spectral_radii((t1, t2, 700.0, t4, t5), 1.0, 2.0)
         assert rd == pytest.approx(sampled_pd_loop_spectral_radius(1 / t1 ** 2, 1 / t2, 1.0, 2.0), rel=1e-8)
         assert rp == pytest.approx(sampled_pd_loop_spectral_radius(1 / t4 ** 2, 1 / t5, 1.0, 2.0), rel=1e-8)
-    pop = sweep.feasible_population(12, [0, 1, 2, 3, 4], {}, (-4, math.log10(5000)), 1.0, 2.0, 0.999, 12345)
+    pop = sweep.feasible_population(12, [0, 1, 2, 3, 4], {}, (-4, math.log10(5000)), 1.0, [2.0, 3.0], 0.999, 12345)
     assert pop.shape == (12, 5) and pop.min() >= -4 and pop.max() <= math.log10(5000)
-    assert all(max(sweep.spectral_radii(10 ** x, 1.0, 2.0)) <= 0.999 for x in pop)
+    assert all(sweep.gate_radius(10 ** x, 1.0, [2.0, 3.0]) <= 0.999 for x in pop)
 
 
 def test_objective_penalises_infeasible_runs():
