@@ -628,8 +628,17 @@ class Case:
         return vals
 
     def spec(self, sets, stop_time, output_interval, fail_if=(), warn_if=()) -> RunSpec:
-        return RunSpec(self.ssp, self.digest, tuple((n, str(v)) for n, v in sets), stop_time, output_interval,
+        return RunSpec(self.ssp, self.digest, canonical_sets(sets), stop_time, output_interval,
                        tuple(fail_if), tuple(warn_if))
+
+
+def canonical_sets(sets) -> tuple[tuple[str, str], ...]:
+    """The assignments as run.py applies them (the last one of a name wins), sorted by name: the
+    same run has the same id whichever way a sweep spells it."""
+    last = {}
+    for n, v in sets:
+        last[n] = str(v)
+    return tuple(sorted(last.items()))
 
 
 def _digest(p: Path) -> str:
@@ -993,7 +1002,7 @@ class _Evaluate:
     def spec(self, x) -> RunSpec:
         tau = self.tau(x)
         sets = [s for s in self.base.sets if s[0] not in TAU_NAMES] + [(n, repr(t)) for n, t in zip(TAU_NAMES, tau)]
-        return RunSpec(self.base.ssp, self.base.ssp_digest, tuple(sets), self.base.stop_time,
+        return RunSpec(self.base.ssp, self.base.ssp_digest, canonical_sets(sets), self.base.stop_time,
                        self.base.output_interval, self.base.fail_if, self.base.warn_if, self.base.repo)
 
     def __call__(self, x) -> float:

@@ -249,3 +249,13 @@ def test_optimise_runs_generations_and_writes_the_best(tmp_path):
     rows = _table(out / "results.csv")
     assert len(rows) == best["simulated"] >= 6
     assert all(max(float(r["rho_distance"]), float(r["rho_pointing"])) <= 0.999 for r in rows)
+
+
+def test_run_id_does_not_depend_on_how_the_assignments_are_spelled():
+    a = sweep.RunSpec("x.ssp", "d", sweep.canonical_sets([("controller.tau_m1", "5"), ("controller.seed", "2")]),
+                      100.0, 10.0)
+    b = sweep.RunSpec("elsewhere.ssp", "d", sweep.canonical_sets([("controller.seed", "1"), ("controller.tau_m1", "5"),
+                                                                   ("controller.seed", "2")]), 100.0, 10.0)
+    assert a.key == b.key                      # same content digest, same assignments as run.py applies them
+    c = sweep.RunSpec("x.ssp", "other build", a.sets, 100.0, 10.0)
+    assert c.key != a.key                      # a rebuilt SSP is another run
