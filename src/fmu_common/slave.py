@@ -496,15 +496,12 @@ class FmuSlave(Fmi2Slave):
     _MAX_COMPILED = 64
 
     @classmethod
-    def _compile_transfer(cls, vrs: tuple, table: dict, cache: dict, setter: bool):
+    def _compile_transfer(cls, vrs: tuple, table: dict, setter: bool):
         """A function moving the values of the value references ``vrs`` between the slave's
         attributes and a list, compiled once per list a host uses (hosts repeat the same list
         at every step; a list comprehension over the table costs ~3x more per value):
         ``getter(d) -> [d['r_N'][0], d['mass'], ...]`` or ``setter(d, v)`` storing
-        ``float(v[k])``.  ``None`` when a value reference is not in ``table`` (the generic
-        path then serves the call, with its checks and messages) or the cache is full."""
-        if len(cache) >= cls._MAX_COMPILED or any(vr not in table for vr in vrs):
-            return None
+        ``float(v[k])``; every value reference must be in ``table``."""
         # the names are the slave's own attribute names; repr() quotes them safely
         items = [f"d[{table[vr][0]!r}]" + ("" if table[vr][1] < 0 else f"[{table[vr][1]}]")
                  for vr in vrs]
@@ -515,19 +512,21 @@ class FmuSlave(Fmi2Slave):
             source = f"def transfer(d):\n    return [{', '.join(items)}]"
         namespace: dict = {}
         exec(compile(source, f"<{cls.__name__} value transfer>", "exec"), {"float": float}, namespace)
-        transfer = namespace["transfer"]
-        return transfer
+        return namespace["transfer"]
 
     def _compiled(self, vrs: tuple, setter: bool):
         """:meth:`_compile_transfer` for this slave, cached; a setter also carries ``ranges``, the
-        (attribute, Range) checks of the inputs it writes whose range is narrower than finite."""
+        (attribute, Range) checks of the inputs it writes whose range is narrower than finite.
+        ``None`` when a value reference is not in the table (the generic path then serves the
+        call, with its checks and messages) or the cache is full."""
         table, cache = (self._vr_set_input, self._setters) if setter else (self._vr_get, self._getters)
-        transfer = self._compile_transfer(vrs, table, cache, setter)
-        if transfer is not None:
-            if setter:
-                written = {table[vr][0] for vr in vrs}
-                transfer.ranges = [(a, c) for a, c in self._range_checks if a in written]
-            cache[vrs] = transfer
+        if len(cache) >= self._MAX_COMPILED or any(vr not in table for vr in vrs):
+            return None
+        transfer = self._compile_transfer(vrs, table, setter)
+        if setter:
+            written = {table[vr][0] for vr in vrs}
+            transfer.ranges = [(a, c) for a, c in self._range_checks if a in written]
+        cache[vrs] = transfer
         return transfer
 
     def _check_inputs_fast(self) -> bool:
@@ -536,14 +535,10 @@ class FmuSlave(Fmi2Slave):
         range where the range is narrower.  After a set through the generic path: every input."""
         if not (self._inputs_unchecked or self._nonfinite_input):
             pending = self._pending_ranges
-            if pending:
-                d = self.__dict__
-                self._pending_ranges = []
-                for a, check in pending:
-                    v = d[a]
-                    if not all(map(check.contains, v)) if type(v) is not float else not check.contains(v):
-                        return self._check([a], validate=False)
-            return True
+            if not pending:
+                return True
+            self._pending_ranges = []
+            return self._in_ranges(pending)
         self._inputs_unchecked = self._nonfinite_input = False
         self._pending_ranges = []
         d = self.__dict__
@@ -554,7 +549,13 @@ class FmuSlave(Fmi2Slave):
             total += sum(d[a])
         if total - total != 0.0 and not self._check(self._all_inputs, validate=False):
             return False
-        for a, check in self._range_checks:
+        return self._in_ranges(self._range_checks)
+
+    def _in_ranges(self, checks) -> bool:
+        """Each ``(attribute, Range)`` of ``checks`` holds; the first that does not is reported
+        with its message (:meth:`_check`) and makes this False."""
+        d = self.__dict__
+        for a, check in checks:
             v = d[a]
             if not all(map(check.contains, v)) if type(v) is not float else not check.contains(v):
                 return self._check([a], validate=False)
