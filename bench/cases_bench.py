@@ -434,6 +434,20 @@ def cprofile(case: str, steps: int) -> str:
 
 
 # ----------------------------------------------------------------------------- main
+def measure_in_children(script: Path, cases, steps: int, repeats: int) -> tuple[list, list[str]]:
+    """Run ``script --_one CASE --steps N --repeats R`` in a child process per case (pythonfmu FMUs:
+    one Python per process); ``(the JSON each printed last, one line per failed case)``."""
+    results, failed = [], []
+    for case in cases:
+        out = subprocess.run([sys.executable, str(script), "--_one", case, "--steps", str(steps),
+                              "--repeats", str(repeats)], capture_output=True, text=True, cwd=REPO)
+        if out.returncode:
+            failed.append(f"{case}: exit {out.returncode}: {out.stderr.strip().splitlines()[-1:]}")
+            continue
+        results.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    return results, failed
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--cases", default=",".join(CASES))
@@ -453,15 +467,8 @@ def main(argv=None) -> int:
         return 0
     if args.quick:
         args.steps, args.repeats, args.profile_steps = 100, 2, 2000
-    results, failed = [], []
-    for case in args.cases.split(","):
-        out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--_one", case, "--steps",
-                              str(args.steps), "--repeats", str(args.repeats)], capture_output=True, text=True,
-                             cwd=REPO)
-        if out.returncode:
-            failed.append(f"{case}: exit {out.returncode}: {out.stderr.strip().splitlines()[-1:]}")
-            continue
-        results.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    results, failed = measure_in_children(Path(__file__).resolve(), args.cases.split(","), args.steps,
+                                          args.repeats)
     load1 = os.getloadavg()[0]
     print(f"Cases, us per macro step (Gauss-Seidel, nothing recorded, no stop conditions); CPython "
           f"{platform.python_version()}, load average {load1:.2f} at the end\n")

@@ -29,7 +29,6 @@ import json
 import os
 import platform
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -38,6 +37,8 @@ REPO = Path(__file__).resolve().parents[1]
 for p in (REPO, REPO / "src"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
+
+from cases_bench import measure_in_children  # noqa: E402  (bench/ is the script's folder)
 
 CASES = ("ariane4", "ariane5", "sphere2d", "envisat")
 BATCH = 10
@@ -165,15 +166,8 @@ def main(argv=None) -> int:
         return 0
     if args.quick:
         args.steps, args.repeats = 100, 2
-    results, failed = [], []
-    for case in args.cases.split(","):
-        out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--_one", case, "--steps",
-                              str(args.steps), "--repeats", str(args.repeats)], capture_output=True, text=True,
-                             cwd=REPO)
-        if out.returncode:
-            failed.append(f"{case}: exit {out.returncode}: {out.stderr.strip().splitlines()[-1:]}")
-            continue
-        results.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    results, failed = measure_in_children(Path(__file__).resolve(), args.cases.split(","), args.steps,
+                                          args.repeats)
     print(f"Monolithic loop vs co-simulation, us per macro step; CPython {platform.python_version()}, "
           f"load average {os.getloadavg()[0]:.2f} at the end\n")
     print(format_results(results))
