@@ -24,9 +24,7 @@ import math
 from collections.abc import Callable, Sequence
 
 from .checks import finite_matrix3, finite_vector, positive_float, symmetric3, unit_quaternion
-from .vec import Mat3, Quat, Vec3, dcm_to_quat, inv3, mat_mul, quat_mul, quat_to_dcm
-from .vec import mat_vec as _mat_vec
-from .vec import quat_rotate as _quat_rotate
+from .vec import Mat3, Quat, Vec3, dcm_to_quat, inv3, mat_mul, quat_to_dcm
 
 State = tuple[float, ...]
 """13-tuple ``r_N (3), v_N (3), q_BN (4), omega_BN_B (3)`` in SI units."""
@@ -403,10 +401,13 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     gx = tx - x11 * lz + x12 * ly
     gy = ty - x12 * lx + x10 * lz
     gz = tz - x10 * ly + x11 * lx
-    if conserve:  # torque impulse in N and work, RK4 weights
-        _ix, _iy, _iz = _quat_rotate((x6, x7, x8, x9), (tx, ty, tz))
-        imp_x += 1.0 * _ix; imp_y += 1.0 * _iy; imp_z += 1.0 * _iz  # noqa: E702
-        work += 1.0 * (tx * x10 + ty * x11 + tz * x12)
+    l0x, l0y, l0z = lx, ly, lz               # I w(t), for H_N(t) and K(t) of the projection
+    if conserve:  # torque impulse in N (vec.quat_rotate inlined) and work, RK4 weights
+        _ux = 2.0 * (x8 * tz - x9 * ty); _uy = 2.0 * (x9 * tx - x7 * tz); _uz = 2.0 * (x7 * ty - x8 * tx)  # noqa: E702
+        imp_x += tx + x6 * _ux + x8 * _uz - x9 * _uy
+        imp_y += ty + x6 * _uy + x9 * _ux - x7 * _uz
+        imp_z += tz + x6 * _uz + x7 * _uy - x8 * _ux
+        work += tx * x10 + ty * x11 + tz * x12
     k1_0 = x3; k1_1 = x4; k1_2 = x5
     k1_3 = fx * inv_m; k1_4 = fy * inv_m; k1_5 = fz * inv_m
     k1_6 = -0.5 * (x7 * x10 + x8 * x11 + x9 * x12)
@@ -431,9 +432,11 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     gx = tx - y11 * lz + y12 * ly
     gy = ty - y12 * lx + y10 * lz
     gz = tz - y10 * ly + y11 * lx
-    if conserve:  # torque impulse in N and work, RK4 weights
-        _ix, _iy, _iz = _quat_rotate((y6, y7, y8, y9), (tx, ty, tz))
-        imp_x += 2.0 * _ix; imp_y += 2.0 * _iy; imp_z += 2.0 * _iz  # noqa: E702
+    if conserve:  # torque impulse in N (vec.quat_rotate inlined) and work, RK4 weights
+        _ux = 2.0 * (y8 * tz - y9 * ty); _uy = 2.0 * (y9 * tx - y7 * tz); _uz = 2.0 * (y7 * ty - y8 * tx)  # noqa: E702
+        imp_x += 2.0 * (tx + y6 * _ux + y8 * _uz - y9 * _uy)
+        imp_y += 2.0 * (ty + y6 * _uy + y9 * _ux - y7 * _uz)
+        imp_z += 2.0 * (tz + y6 * _uz + y7 * _uy - y8 * _ux)
         work += 2.0 * (tx * y10 + ty * y11 + tz * y12)
     k2_0 = y3; k2_1 = y4; k2_2 = y5
     k2_3 = fx * inv_m; k2_4 = fy * inv_m; k2_5 = fz * inv_m
@@ -459,9 +462,11 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     gx = tx - y11 * lz + y12 * ly
     gy = ty - y12 * lx + y10 * lz
     gz = tz - y10 * ly + y11 * lx
-    if conserve:  # torque impulse in N and work, RK4 weights
-        _ix, _iy, _iz = _quat_rotate((y6, y7, y8, y9), (tx, ty, tz))
-        imp_x += 2.0 * _ix; imp_y += 2.0 * _iy; imp_z += 2.0 * _iz  # noqa: E702
+    if conserve:  # torque impulse in N (vec.quat_rotate inlined) and work, RK4 weights
+        _ux = 2.0 * (y8 * tz - y9 * ty); _uy = 2.0 * (y9 * tx - y7 * tz); _uz = 2.0 * (y7 * ty - y8 * tx)  # noqa: E702
+        imp_x += 2.0 * (tx + y6 * _ux + y8 * _uz - y9 * _uy)
+        imp_y += 2.0 * (ty + y6 * _uy + y9 * _ux - y7 * _uz)
+        imp_z += 2.0 * (tz + y6 * _uz + y7 * _uy - y8 * _ux)
         work += 2.0 * (tx * y10 + ty * y11 + tz * y12)
     k3_0 = y3; k3_1 = y4; k3_2 = y5
     k3_3 = fx * inv_m; k3_4 = fy * inv_m; k3_5 = fz * inv_m
@@ -487,10 +492,12 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     gx = tx - y11 * lz + y12 * ly
     gy = ty - y12 * lx + y10 * lz
     gz = tz - y10 * ly + y11 * lx
-    if conserve:  # torque impulse in N and work, RK4 weights
-        _ix, _iy, _iz = _quat_rotate((y6, y7, y8, y9), (tx, ty, tz))
-        imp_x += 1.0 * _ix; imp_y += 1.0 * _iy; imp_z += 1.0 * _iz  # noqa: E702
-        work += 1.0 * (tx * y10 + ty * y11 + tz * y12)
+    if conserve:  # torque impulse in N (vec.quat_rotate inlined) and work, RK4 weights
+        _ux = 2.0 * (y8 * tz - y9 * ty); _uy = 2.0 * (y9 * tx - y7 * tz); _uz = 2.0 * (y7 * ty - y8 * tx)  # noqa: E702
+        imp_x += tx + y6 * _ux + y8 * _uz - y9 * _uy
+        imp_y += ty + y6 * _uy + y9 * _ux - y7 * _uz
+        imp_z += tz + y6 * _uz + y7 * _uy - y8 * _ux
+        work += tx * y10 + ty * y11 + tz * y12
     k4_0 = y3; k4_1 = y4; k4_2 = y5
     k4_3 = fx * inv_m; k4_4 = fy * inv_m; k4_5 = fz * inv_m
     k4_6 = -0.5 * (y7 * y10 + y8 * y11 + y9 * y12)
@@ -522,18 +529,16 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
             f"rk4_step: the state became non-finite in the step from t = {t} s (NaN or inf in "
             f"the state or the loads): {(y0, y1, y2, y3, y4, y5, y6, y7, y8, y9, y10, y11, y12)}")
     n = 1.0 / n
-    q1 = (y6 * n, y7 * n, y8 * n, y9 * n)
     if not conserve:
-        return (y0, y1, y2, y3, y4, y5) + q1 + (y10, y11, y12)
-    q0, w0 = (x6, x7, x8, x9), (x10, x11, x12)
-    hx, hy, hz = _quat_rotate(q0, (i00 * x10 + i01 * x11 + i02 * x12, i10 * x10 + i11 * x11 + i12 * x12,
-                                   i20 * x10 + i21 * x11 + i22 * x12))
-    H_target_N = (hx + h6 * imp_x, hy + h6 * imp_y, hz + h6 * imp_z)
-    K_target = 0.5 * (w0[0] * (i00 * w0[0] + i01 * w0[1] + i02 * w0[2])
-                      + w0[1] * (i10 * w0[0] + i11 * w0[1] + i12 * w0[2])
-                      + w0[2] * (i20 * w0[0] + i21 * w0[1] + i22 * w0[2])) + h6 * work
-    q1, w1 = project_rotational_invariants(q1, H_target_N, K_target, inertia_inv_B)
-    return (y0, y1, y2, y3, y4, y5) + q1 + w1
+        return (y0, y1, y2, y3, y4, y5, y6 * n, y7 * n, y8 * n, y9 * n, y10, y11, y12)
+    # H_N(t) = R(q(t)) I w(t) (vec.quat_rotate inlined) plus the torque impulse; K(t) plus the work
+    _ux = 2.0 * (x8 * l0z - x9 * l0y); _uy = 2.0 * (x9 * l0x - x7 * l0z); _uz = 2.0 * (x7 * l0y - x8 * l0x)  # noqa: E702
+    return (y0, y1, y2, y3, y4, y5) + _project(
+        y6 * n, y7 * n, y8 * n, y9 * n,
+        l0x + x6 * _ux + x8 * _uz - x9 * _uy + h6 * imp_x,
+        l0y + x6 * _uy + x9 * _ux - x7 * _uz + h6 * imp_y,
+        l0z + x6 * _uz + x7 * _uy - x8 * _ux + h6 * imp_z,
+        0.5 * (x10 * l0x + x11 * l0y + x12 * l0z) + h6 * work, inertia_inv_B)
 
 
 def project_rotational_invariants(q_BN: Quat, H_target_N: Vec3, K_target: float,
@@ -569,12 +574,31 @@ def project_rotational_invariants(q_BN: Quat, H_target_N: Vec3, K_target: float,
     (Quat, Vec3)
         Corrected ``q_BN`` and ``omega_BN_B`` [rad/s].
     """
-    H_B = _quat_rotate((q_BN[0], -q_BN[1], -q_BN[2], -q_BN[3]), H_target_N)
-    w_B = _mat_vec(inertia_inv_B, H_B)
-    K = 0.5 * (H_B[0] * w_B[0] + H_B[1] * w_B[1] + H_B[2] * w_B[2])
-    gx = H_B[1] * w_B[2] - H_B[2] * w_B[1]
-    gy = H_B[2] * w_B[0] - H_B[0] * w_B[2]
-    gz = H_B[0] * w_B[1] - H_B[1] * w_B[0]
+    r = _project(q_BN[0], q_BN[1], q_BN[2], q_BN[3], H_target_N[0], H_target_N[1], H_target_N[2],
+                 K_target, inertia_inv_B)
+    return r[0:4], r[4:7]
+
+
+def _project(qw: float, qx: float, qy: float, qz: float, Hx: float, Hy: float, Hz: float,
+             K_target: float, inertia_inv_B: Mat3) -> tuple[float, ...]:
+    """:func:`project_rotational_invariants` on plain floats, returning ``q_BN + omega_BN_B``
+    flat (once per :func:`rk4_step`): ``vec.quat_rotate`` (with the conjugate quaternion),
+    ``vec.mat_vec`` and ``vec.quat_mul`` are written out, same expressions."""
+    (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = inertia_inv_B
+    cx, cy, cz = -qx, -qy, -qz                # H_B = dcm_NB^T H_N: rotate by the conjugate
+    ux = 2.0 * (cy * Hz - cz * Hy)
+    uy = 2.0 * (cz * Hx - cx * Hz)
+    uz = 2.0 * (cx * Hy - cy * Hx)
+    bx = Hx + qw * ux + cy * uz - cz * uy
+    by = Hy + qw * uy + cz * ux - cx * uz
+    bz = Hz + qw * uz + cx * uy - cy * ux
+    wx = j00 * bx + j01 * by + j02 * bz       # w_B = I^-1 H_B
+    wy = j10 * bx + j11 * by + j12 * bz
+    wz = j20 * bx + j21 * by + j22 * bz
+    K = 0.5 * (bx * wx + by * wy + bz * wz)
+    gx = by * wz - bz * wy
+    gy = bz * wx - bx * wz
+    gz = bx * wy - by * wx
     g2 = gx * gx + gy * gy + gz * gz
     dK = K - K_target
     # |delta| = |dK| / |g|: a correction is made only where it is well conditioned and of the size
@@ -583,12 +607,24 @@ def project_rotational_invariants(q_BN: Quat, H_target_N: Vec3, K_target: float,
     # large, meaningless angle, so the attitude is left as the RK4 step made it.
     if dK != 0.0 and dK * dK < 1e-12 * g2:
         s = 0.5 * dK / g2                      # q <- q (x) (1, delta/2), delta = (K - K_t) g / g^2
-        q = quat_mul(q_BN, (1.0, s * gx, s * gy, s * gz))
-        n = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-        q_BN = (q[0] * n, q[1] * n, q[2] * n, q[3] * n)
-        H_B = _quat_rotate((q_BN[0], -q_BN[1], -q_BN[2], -q_BN[3]), H_target_N)
-        w_B = _mat_vec(inertia_inv_B, H_B)
-    return q_BN, w_B
+        px, py, pz = s * gx, s * gy, s * gz    # (x 1.0 is exact: the scalar part's products are kept as is)
+        pw_ = qw - qx * px - qy * py - qz * pz
+        px_ = qw * px + qx + qy * pz - qz * py
+        py_ = qw * py - qx * pz + qy + qz * px
+        pz_ = qw * pz + qx * py - qy * px + qz
+        n = 1.0 / math.sqrt(pw_ * pw_ + px_ * px_ + py_ * py_ + pz_ * pz_)
+        qw, qx, qy, qz = pw_ * n, px_ * n, py_ * n, pz_ * n
+        cx, cy, cz = -qx, -qy, -qz
+        ux = 2.0 * (cy * Hz - cz * Hy)
+        uy = 2.0 * (cz * Hx - cx * Hz)
+        uz = 2.0 * (cx * Hy - cy * Hx)
+        bx = Hx + qw * ux + cy * uz - cz * uy
+        by = Hy + qw * uy + cz * ux - cx * uz
+        bz = Hz + qw * uz + cx * uy - cy * ux
+        wx = j00 * bx + j01 * by + j02 * bz
+        wy = j10 * bx + j11 * by + j12 * bz
+        wz = j20 * bx + j21 * by + j22 * bz
+    return (qw, qx, qy, qz, wx, wy, wz)
 
 
 # --- integrals of motion -------------------------------------------------------------------
