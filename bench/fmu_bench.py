@@ -17,7 +17,10 @@ a shared machine hits every path alike):
   or ctypes; a second slave runs the script's ``step()`` alone (without ``FmuSlave.do_step``);
 * ``raw``: the FMU through the ctypes functions ``fmi2SetReal/fmi2DoStep/fmi2GetReal`` with
   preallocated value-reference and value arrays, as ``orchestrator/master.py`` calls them,
-  plus an ``fmi2SetReal`` of 0 values (the fixed cost of one FMI call);
+  plus an ``fmi2SetReal`` of 0 values (the fixed cost of one FMI call).  The status shim serves
+  these three calls by its fast path (tools/fmi2_shim, "Fast path");
+* ``raw, pythonfmu path``: the same with the fast path off (``EDDYBRAKE_FMI_FAST=0`` at
+  instantiation): every call through pythonfmu's C++ layer, the baseline of the fast path;
 * ``fmpy``: the FMU through fmpy's wrapper methods ``FMU2Slave.setReal``, ``doStep``,
   ``getReal`` (new ctypes arrays and a Python status check on every call).
 
@@ -242,21 +245,40 @@ def _core_arguments(name, wires, xs):
 
 
 PARTS = ("total", "core", "s_set", "s_do", "s_get", "s_step", "r_set", "r_do", "r_get",
-         "r_empty", "fmpy")
+         "r_empty", "p_set", "p_do", "p_get", "fmpy")
+
+
+def _instance_without_fast_path(*args) -> Instance:
+    """An :class:`Instance` whose status shim does not use its fast path (pythonfmu's C++ path)."""
+    import os
+    previous = os.environ.get("EDDYBRAKE_FMI_FAST")
+    os.environ["EDDYBRAKE_FMI_FAST"] = "0"
+    try:
+        return Instance(*args)
+    finally:
+        if previous is None:
+            del os.environ["EDDYBRAKE_FMI_FAST"]
+        else:
+            os.environ["EDDYBRAKE_FMI_FAST"] = previous
 
 
 class _Paired:
     """All paths of one FMU, stepped in the same loop iteration with the same inputs: the core
     object, a Python slave driven with do_step, a Python slave driven with the script's step()
-    alone, an FMU through raw ctypes, and an FMU through fmpy's wrapper methods."""
+    alone, an FMU through raw ctypes (fast path), the same through pythonfmu's path, and an FMU
+    through fmpy's wrapper methods."""
 
     def __init__(self, fmus, params, wires, name, xs, tag, with_python=True):
         self.fmi_raw = Instance(fmus[name]["path"], fmus[name]["dir"], f"raw{tag}_{name}",
                                 params[name], wires[name]["inputs"], wires[name]["outputs"])
         self.fmi_fmpy = Instance(fmus[name]["path"], fmus[name]["dir"], f"fmpy{tag}_{name}",
                                  params[name], wires[name]["inputs"], wires[name]["outputs"])
+        self.fmi_slow = _instance_without_fast_path(
+            fmus[name]["path"], fmus[name]["dir"], f"slow{tag}_{name}", params[name],
+            wires[name]["inputs"], wires[name]["outputs"])
         self.fmi_raw.init(xs[0])
         self.fmi_fmpy.init(xs[0])
+        self.fmi_slow.init(xs[0])
         self.with_python = with_python
         if with_python:
             self.slave_do = _python_slave(name, params, xs[0], wires)
@@ -267,6 +289,7 @@ class _Paired:
     def close(self):
         self.fmi_raw.close()
         self.fmi_fmpy.close()
+        self.fmi_slow.close()
 
 
 def paired_loop(name, xs, args):
@@ -278,6 +301,8 @@ def paired_loop(name, xs, args):
         c, cs, cg, cd = r.component, r.c_set, r.c_get, r.c_do
         ai, bi, ni, ao, bo, no = r.a_in, r.b_in, r.n_in, r.a_out, r.b_out, r.n_out
         fmu, fvi, fvo = f.fmu, f.vr_in, f.vr_out
+        w = st.fmi_slow
+        pc, ps, pg, pd, pbi, pbo = w.component, w.c_set, w.c_get, w.c_do, w.b_in, w.b_out
         py = st.with_python
         if py:
             sd, sdi, sdo = st.slave_do
@@ -332,6 +357,20 @@ def paired_loop(name, xs, args):
             t3 = clock()
             cs(c, ai, 0, bi)            # the fixed cost of one FMI call
             t4 = clock()
+            t["r_empty"] += t4 - t3
+            # the same FMU, fast path off: pythonfmu's C++ layer
+            pbi[:] = x
+            status |= ps(pc, ai, ni, pbi)
+            p1 = clock()
+            status |= pd(pc, ti, H, 1)
+            p2 = clock()
+            status |= pg(pc, ao, no, pbo)
+            pbo[:]
+            p3 = clock()
+            t["p_set"] += p1 - t4
+            t["p_do"] += p2 - p1
+            t["p_get"] += p3 - p2
+            t4 = clock()
             # FMU through fmpy's wrapper methods
             fmu.setReal(fvi, x)
             fmu.doStep(ti, H)
@@ -340,7 +379,6 @@ def paired_loop(name, xs, args):
             t["r_set"] += t1 - t0
             t["r_do"] += t2 - t1
             t["r_get"] += t3 - t2
-            t["r_empty"] += t4 - t3
             t["fmpy"] += t5 - t4
         if status:
             raise RuntimeError(f"{name}: FMI status {status} in the raw loop")
@@ -360,6 +398,7 @@ def measure_fmu(fmus, params, wires, record, n_steps, repeats, name, with_python
 
     m = _measure(make, paired_loop(name, xs, args), len(xs), repeats, PARTS)
     m["raw"] = m["r_set"] + m["r_do"] + m["r_get"]
+    m["pyfmu"] = m["p_set"] + m["p_do"] + m["p_get"]
     m["slave"] = m["s_set"] + m["s_do"] + m["s_get"]
     return m
 
@@ -410,9 +449,12 @@ def run(n_steps: int = 600, repeats: int = 5, case: str = "ariane4",
                "script_marshalling_us": r["s_step"] - core,        # the script around the core
                "raw_set_us": r["r_set"], "raw_get_us": r["r_get"], "raw_do_us": r["r_do"],
                "raw_empty_call_us": r["r_empty"],
-               # pythonfmu's C++ layer + ctypes + shim per call: raw call - slave method
-               "cpp_set_us": r["r_set"] - r["s_set"], "cpp_get_us": r["r_get"] - r["s_get"],
-               "cpp_do_us": r["r_do"] - r["s_do"],
+               # the fast path off: the whole step, and pythonfmu's C++ layer + ctypes + shim
+               # per call (that call - the slave method it ends in)
+               "pyfmu_raw_us": r["pyfmu"], "pyfmu_adds_us": r["pyfmu"] - core,
+               "fast_saves_us": r["pyfmu"] - r["raw"],
+               "cpp_set_us": r["p_set"] - r["s_set"], "cpp_get_us": r["p_get"] - r["s_get"],
+               "cpp_do_us": r["p_do"] - r["s_do"],
                "fmpy_wrapper_us": r["fmpy"] - r["raw"]}
         if noshim is not None:
             row["noshim_raw_us"] = noshim[n]["raw"]
@@ -424,23 +466,31 @@ def run(n_steps: int = 600, repeats: int = 5, case: str = "ariane4",
 
 
 def format_tables(rows: list[dict]) -> str:
-    L = ["| FMU | inputs / outputs | core alone | Python slave | FMI raw ctypes | FMI fmpy wrapper | "
-         "raw / core | fmpy / core | FMI layer adds (raw) | FMI layer adds (fmpy) |",
-         "|---|---|---|---|---|---|---|---|---|---|"]
+    L = ["| FMU | inputs / outputs | core alone | Python slave | FMI raw ctypes (shim fast path) | "
+         "FMI raw, pythonfmu path | FMI fmpy wrapper | raw / core | FMI layer adds (raw) | "
+         "... pythonfmu path | ... fmpy wrapper | fast path saves |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         L.append(f"| {r['fmu']} | {r['n_in']} / {r['n_out']} | {r['core_us']:.1f} | {r['slave_us']:.1f} | "
-                 f"{r['raw_us']:.1f} | {r['fmpy_us']:.1f} | {r['raw_ratio']:.2f} | {r['fmpy_ratio']:.2f} | "
-                 f"{r['raw_adds_us']:.1f} us | {r['fmpy_adds_us']:.1f} us |")
-    L += ["", "Where the FMI layer's time goes, raw path (us per step; the parts are timed inside "
-          "one loop with perf_counter, so they add up only roughly to the totals above):",
+                 f"{r['raw_us']:.1f} | {r['pyfmu_raw_us']:.1f} | {r['fmpy_us']:.1f} | {r['raw_ratio']:.2f} | "
+                 f"{r['raw_adds_us']:.1f} us | {r['pyfmu_adds_us']:.1f} us | {r['fmpy_adds_us']:.1f} us | "
+                 f"{r['fast_saves_us']:.1f} us |")
+    L += ["", "Where the FMI layer's time goes (us per step; the parts are timed inside one loop with "
+          "perf_counter, so they add up only roughly to the totals above). Python side: the slave's "
+          "set_real / get_real (what pythonfmu calls), FmuSlave.do_step around the script's step(), "
+          "the script's marshalling around the core. C side: the three raw calls on the shim's fast "
+          "path, and with the fast path off the pythonfmu C++ layer + ctypes + shim per call (that "
+          "call minus the slave method it ends in):",
           "| FMU | slave set_real / get_real | FmuSlave.do_step wrapper (input checks) | script step "
-          "marshalling (outputs, lists) | pythonfmu C++ + ctypes + shim: setReal / getReal / doStep | "
-          "empty fmi2SetReal call | fmpy wrapper on top of raw | shim: whole step / empty call |",
-          "|---|---|---|---|---|---|---|---|"]
+          "marshalling (outputs, lists) | fast path: setReal / doStep / getReal (whole calls) | "
+          "pythonfmu path, C++ + ctypes + shim: setReal / getReal / doStep | empty fmi2SetReal call | "
+          "fmpy wrapper on top of raw | shim: whole step / empty call |",
+          "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         shim = (f"{r['shim_us']:+.1f} / {r['shim_empty_call_us']:+.2f}" if "shim_us" in r else "n/a")
         L.append(f"| {r['fmu']} | {r['slave_set_us']:.1f} / {r['slave_get_us']:.1f} | "
                  f"{r['fmuslave_do_step_us']:.1f} | {r['script_marshalling_us']:.1f} | "
+                 f"{r['raw_set_us']:.1f} / {r['raw_do_us']:.1f} / {r['raw_get_us']:.1f} | "
                  f"{r['cpp_set_us']:.1f} / {r['cpp_get_us']:.1f} / {r['cpp_do_us']:.1f} | "
                  f"{r['raw_empty_call_us']:.1f} | {r['fmpy_wrapper_us']:.1f} | {shim} |")
     if any("shim_us" in r for r in rows):

@@ -55,6 +55,7 @@ class PdController(FmuSlave):
     author = "eddybrake project"
     version = "1.0"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=1.0)
+    input_flags = ("_inputs_dirty",)   # every fmi2SetReal flags the inputs for _check_inputs
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -161,7 +162,7 @@ class PdController(FmuSlave):
         self._controller = None
         self._built_key = None       # (mass, 6 inertia elements, 3 axis components) of the core
         self._valid_key = None       # the same inputs, last validated
-        self._inputs_dirty = True    # an input was set since the last check (set_real)
+        self._inputs_dirty = True    # an input was set since the last check (input_flags)
         self._build_access_tables()
 
     def _add_quaternion(self, name, text):
@@ -274,7 +275,7 @@ class PdController(FmuSlave):
         self.omega_c_deg_s = omega_c * _RAD2DEG
 
     def _check_inputs(self):
-        """Checks of the inputs the host set since the last step (see :meth:`set_real`).
+        """Checks of the inputs the host set since the last step (flagged by ``input_flags``).
 
         fmu_common has already checked every input for NaN/inf and its range before the step
         (one ``isfinite`` of their sum, the per-variable message only on failure).  Here: the
@@ -327,11 +328,6 @@ class PdController(FmuSlave):
         Value transfer itself is fmu_common's table-based get_real/set_real."""
         self._chaser_attributes = ("chaser_mass_kg",) + tuple(
             f"chaser_inertia_C_{e}" for e in _INERTIA) + ("coil_axis_C",)
-
-    def set_real(self, vrs, values):
-        """fmi2SetReal (fmu_common's), and flag the inputs for :meth:`_check_inputs`."""
-        super().set_real(vrs, values)
-        self._inputs_dirty = True
 
     # ------------------------------------------------------------------ FMU state
     def get_model_state(self):

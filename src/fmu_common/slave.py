@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import weakref
 from typing import Any, Callable, Iterable, Optional, Sequence
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
@@ -164,6 +165,28 @@ class IntegerWithRange(Integer):
         return element
 
 
+#: The slave created last in this process (pythonfmu creates one per fmi2Instantiate and
+#: fmi2Reset); the status shim picks it up right after creation with :func:`fast_path`.
+_newest = None
+#: Slaves handed to the shim's fast path (for tests and diagnostics).
+fast_path_slaves: "weakref.WeakSet" = weakref.WeakSet()
+
+
+def fast_path(instance_name: str):
+    """For the FMU's status shim (``tools/fmi2_shim``), called right after pythonfmu created a
+    slave: ``(do_step, log_queue, getter_for, setter_for)`` of that slave, or ``None`` (no slave,
+    or not the one named ``instance_name``).  ``getter_for(vrs)`` / ``setter_for(vrs)`` return the
+    compiled transfer function of a value-reference tuple (:meth:`FmuSlave._fast_getter`,
+    :meth:`FmuSlave._fast_setter`) or ``None`` when that list must take pythonfmu's path."""
+    global _newest
+    slave = _newest() if _newest is not None else None
+    _newest = None
+    if slave is None or slave.instance_name != instance_name:
+        return None
+    fast_path_slaves.add(slave)
+    return (slave.do_step, slave.log_queue, slave._fast_getter, slave._fast_setter)
+
+
 def _escape_percent(message: str) -> str:
     # pythonfmu hands the message to the FMI logger as a printf format string
     return message.replace("%", "%%")
@@ -203,6 +226,8 @@ class FmuSlave(Fmi2Slave):
                                      "(0 ok, 2 discard, 3 error); read by the FMU's status shim")
         self.register_variable(status, nested=False)
         assert status.value_reference == STATUS_VALUE_REFERENCE
+        global _newest
+        _newest = weakref.ref(self)
 
     # ------------------------------------------------------------------ declarations
     def add_real(self, name: str, causality: str, start: float, unit: str, description: str,
@@ -428,6 +453,10 @@ class FmuSlave(Fmi2Slave):
         self._scalar_inputs = [a for a in inputs if not isinstance(getattr(self, a), (list, tuple))]
         self._vector_inputs = [a for a in inputs if isinstance(getattr(self, a), (list, tuple))]
 
+    #: Attributes a subclass wants set to True by every fmi2SetReal (e.g. "inputs changed, run
+    #: my cross-input checks before the next step"); set_real and the shim's fast path set them.
+    input_flags: tuple = ()
+
     #: Outputs that are expensive and rarely read (e.g. osculating elements, energies): they are
     #: recomputed by :meth:`refresh_lazy_outputs` only when a host reads one after a step.
     lazy_outputs: tuple = ()
@@ -441,11 +470,7 @@ class FmuSlave(Fmi2Slave):
         if self._vr_get is None:
             self._build_vr_tables()
         if self._lazy_stale and not self._lazy_vrs.isdisjoint(vrs):
-            self._lazy_stale = False
-            try:
-                self.refresh_lazy_outputs()
-            except Exception as exc:
-                self.fail(f"computing {', '.join(self.lazy_outputs)}: {type(exc).__name__}: {exc}")
+            self._refresh_lazy()
         key = tuple(vrs)
         getter = self._getters.get(key)
         if getter is None:
@@ -457,6 +482,13 @@ class FmuSlave(Fmi2Slave):
                 except KeyError:
                     return super().get_real(vrs)
         return getter(self.__dict__)
+
+    def _refresh_lazy(self) -> None:
+        self._lazy_stale = False
+        try:
+            self.refresh_lazy_outputs()
+        except Exception as exc:
+            self.fail(f"computing {', '.join(self.lazy_outputs)}: {type(exc).__name__}: {exc}")
 
     def set_real(self, vrs, values):
         """fmi2SetReal: inputs are stored directly and checked before the next doStep
@@ -475,6 +507,8 @@ class FmuSlave(Fmi2Slave):
             if setter.ranges:
                 self._pending_ranges += setter.ranges
             self._inputs_set = True
+            for flag in self.input_flags:
+                setattr(self, flag, True)
             return
         d, table = self.__dict__, self._vr_set_input
         rest_vrs, rest_values = [], []
@@ -488,6 +522,8 @@ class FmuSlave(Fmi2Slave):
             else:
                 d[slot[0]][slot[1]] = float(value)
         self._inputs_set = self._inputs_unchecked = True
+        for flag in self.input_flags:
+            setattr(self, flag, True)
         if rest_vrs:
             super().set_real(rest_vrs, rest_values)
 
@@ -496,17 +532,19 @@ class FmuSlave(Fmi2Slave):
     _MAX_COMPILED = 64
 
     @classmethod
-    def _compile_transfer(cls, vrs: tuple, table: dict, setter: bool):
+    def _compile_transfer(cls, vrs: tuple, table: dict, setter: bool, cast: bool = True):
         """A function moving the values of the value references ``vrs`` between the slave's
         attributes and a list, compiled once per list a host uses (hosts repeat the same list
         at every step; a list comprehension over the table costs ~3x more per value):
         ``getter(d) -> [d['r_N'][0], d['mass'], ...]`` or ``setter(d, v)`` storing
-        ``float(v[k])``; every value reference must be in ``table``."""
+        ``float(v[k])`` (``v[k]`` itself with ``cast=False``: the values are floats already);
+        every value reference must be in ``table``."""
         # the names are the slave's own attribute names; repr() quotes them safely
         items = [f"d[{table[vr][0]!r}]" + ("" if table[vr][1] < 0 else f"[{table[vr][1]}]")
                  for vr in vrs]
         if setter:
-            body = "".join(f"\n    {it} = float(v[{k}])" for k, it in enumerate(items)) or "\n    pass"
+            value = "float(v[{}])" if cast else "v[{}]"
+            body = "".join(f"\n    {it} = {value.format(k)}" for k, it in enumerate(items)) or "\n    pass"
             source = f"def transfer(d, v):{body}"
         else:
             source = f"def transfer(d):\n    return [{', '.join(items)}]"
@@ -528,6 +566,55 @@ class FmuSlave(Fmi2Slave):
             transfer.ranges = [(a, c) for a, c in self._range_checks if a in written]
         cache[vrs] = transfer
         return transfer
+
+    # The status shim's fast path (tools/fmi2_shim, "Fast path"): for a value-reference list the
+    # shim sees for the first time it asks for one function doing what get_real / set_real do
+    # for that list, then calls it directly at every step.  Same code, without pythonfmu's
+    # per-call conversions; None sends the list through pythonfmu (parameters, unknown value
+    # references, a subclass overriding get_real / set_real, a full cache).
+    def _fast_getter(self, vrs):
+        """``fn() -> list`` of the values of ``vrs`` (refreshing the lazy outputs first when
+        ``vrs`` has one and they are stale), or None."""
+        if type(self).get_real is not FmuSlave.get_real:
+            return None
+        if self._vr_get is None:
+            self._build_vr_tables()
+        key = tuple(vrs)
+        getter = self._getters.get(key) or self._compiled(key, setter=False)
+        if getter is None:
+            return None
+        d = self.__dict__
+        if self._lazy_vrs.isdisjoint(key):
+            return lambda: getter(d)
+
+        def get():
+            if self._lazy_stale:
+                self._refresh_lazy()
+            return getter(d)
+        return get
+
+    def _fast_setter(self, vrs):
+        """``fn(values)`` storing finite floats (the shim checks them) into the inputs ``vrs``
+        and doing set_real's bookkeeping (range checks pending, inputs set), or None."""
+        if type(self).set_real is not FmuSlave.set_real:
+            return None
+        if self._vr_get is None:
+            self._build_vr_tables()
+        key = tuple(vrs)
+        setter = self._setters.get(key) or self._compiled(key, setter=True)
+        if setter is None:
+            return None
+        transfer = self._compile_transfer(key, self._vr_set_input, setter=True, cast=False)
+        d, ranges, flags = self.__dict__, setter.ranges, self.input_flags
+
+        def set_(values):
+            transfer(d, values)
+            if ranges:
+                self._pending_ranges += ranges
+            self._inputs_set = True
+            for flag in flags:
+                d[flag] = True
+        return set_
 
     def _check_inputs_fast(self) -> bool:
         """The inputs set since the last step: finite (:meth:`set_real` took one ``sum`` of the
