@@ -22,6 +22,7 @@ See docs/physics/coil.md for the derivation, the measured accuracy and the singu
 """
 from __future__ import annotations
 
+from functools import partial
 from math import isfinite, pi, sqrt
 
 from .checks import finite_vector
@@ -144,7 +145,35 @@ def _kernel_all(r: float, omr: float, z: float) -> tuple[float, float, float, fl
     b2 = opr * opr + t
     al = sqrt(a2)
     be = sqrt(b2)
-    u, v = _cel_uv(al / be)
+    # u, v = _cel_uv(al / be), written out (hot path: four calls per target step).  Its first
+    # Bartky step from (cu, su, cv, sv) = (1, 0, 0, 1) is exact in closed form (cu + su/p = 1,
+    # su + cu g = g, cv + sv/p = 1/p, sv + cv g = 1), so it is unrolled; the iteration count and
+    # every operation on a non-trivial value are those of _cel_uv.
+    kc = al / be
+    p = 1.0 + kc
+    em = p
+    if abs(1.0 - kc) > _CEL_TOL:       # _cel_uv's test with g = 1, qc = kc
+        qc = 2.0 * sqrt(kc)
+        kk = em * qc
+        g = kk / p
+        cu, su, cv, sv = 1.0, 2.0 * g, 1.0 / p, 2.0
+        p += g
+        g = em
+        em += qc
+        while abs(g - qc) > g * _CEL_TOL:
+            qc = 2.0 * sqrt(kk)
+            kk = em * qc
+            g = kk / p
+            cu, su = cu + su / p, 2.0 * (su + cu * g)
+            cv, sv = cv + sv / p, 2.0 * (sv + cv * g)
+            p += g
+            g = em
+            em += qc
+    else:
+        cu, su, cv, sv = 1.0, 0.0, 0.0, 1.0
+    f = _HALF_PI / (em * (em + p))
+    u = f * (su + cu * em)
+    v = f * (sv + cv * em)
     w = -omr * opr                     # r^2 - 1, accurate near the wire
     ia2 = 1.0 / a2
     ib2 = 1.0 / b2
@@ -448,14 +477,79 @@ def loop_field_and_jacobian(turns: float, current_A: float, radius_m: float,
     tuple
         ``(B_N, Lambda_N)``: B [T] and ``Lambda[i][j] = dB_i/dx_j`` [T/m], frame N.
     """
+    return _loop_field_and_jacobian(_loop_constants(turns, current_A, radius_m), centre_N, axis_N,
+                                    point_N)
+
+
+def loop_field_and_jacobian_fn(turns: float, current_A: float, radius_m: float):
+    """:func:`loop_field_and_jacobian` of one coil as a function of its pose and the point.
+
+    ``loop_field_and_jacobian_fn(N, I, a)(centre_N, axis_N, point_N)`` is
+    ``loop_field_and_jacobian(N, I, a, centre_N, axis_N, point_N)``, bit for bit (the same
+    code); the constants of the coil (``mu0 N I/(pi a)``, the on-axis, far-field and wire
+    thresholds) are computed once here.  For the hot path of ``bodies.TargetModel``: one coil,
+    four evaluations per step.  ``ValueError`` for a bad coil here, for a bad pose or point
+    (non-finite, zero axis, on the wire) at the call.
+
+    Parameters
+    ----------
+    turns, current_A, radius_m : float
+        As :func:`loop_field`.
+
+    Returns
+    -------
+    callable
+        ``(centre_N, axis_N, point_N) -> (B_N, Lambda_N)``.
+    """
+    return partial(_loop_field_and_jacobian, _loop_constants(turns, current_A, radius_m))
+
+
+def _loop_constants(turns: float, current_A: float, radius_m: float) -> tuple[float, ...]:
+    """The per-coil constants of :func:`_loop_field_and_jacobian` (after the coil's checks)."""
     if not (turns > 0.0 and radius_m > 0.0 and isfinite(turns * radius_m * current_A)):
         _check_coil(turns, current_A, radius_m)
-    nx, ny, nz, z, ex, ey, ez, rho = _pose(radius_m, centre_N, axis_N, point_N)
     nia = turns * current_A
-    if rho < _AXIS_TOL * radius_m:
-        a2 = radius_m * radius_m
+    ia = 1.0 / radius_m
+    c = MU0 * nia * ia / pi
+    a2 = radius_m * radius_m
+    return (radius_m, ia, c, c * ia,           # c = mu0 N I/(pi a): field unit; c/a: gradient unit
+            (_WIRE_TOL * radius_m) ** 2,       # on the wire below this squared distance
+            _AXIS_TOL * radius_m,              # on the axis below this rho
+            _FAR_R2 * radius_m * radius_m,     # dipole beyond this squared distance
+            a2, 0.5 * MU0 * nia * a2,          # on the axis: B_z = 0.5 mu0 N I a^2 / (a^2 + z^2)^1.5
+            nia * pi * radius_m * radius_m)    # far: the dipole's moment
+
+
+def _loop_field_and_jacobian(k: tuple[float, ...], centre_N: Vec3, axis_N: Vec3,
+                             point_N: Vec3) -> tuple[Vec3, Mat3]:
+    """Body of :func:`loop_field_and_jacobian`, the coil's constants ``k`` from
+    :func:`_loop_constants`; :func:`_pose` written out (hot path)."""
+    radius_m, ia, c, cg, wire2, rho_axis, far2, a2, bz_axis, m_far = k
+    nx, ny, nz = axis_N
+    dx = point_N[0] - centre_N[0]
+    dy = point_N[1] - centre_N[1]
+    dz = point_N[2] - centre_N[2]
+    nn = nx * nx + ny * ny + nz * nz
+    if not isfinite(nn + dx + dy + dz):
+        raise _bad_vectors(centre_N=centre_N, axis_N=axis_N, point_N=point_N)
+    if nn == 0.0:
+        raise ValueError(f"axis_N must be a nonzero vector, got {axis_N!r}")
+    if nn != 1.0:
+        inv = 1.0 / sqrt(nn)
+        nx *= inv
+        ny *= inv
+        nz *= inv
+    z = dx * nx + dy * ny + dz * nz
+    ex = dx - z * nx
+    ey = dy - z * ny
+    ez = dz - z * nz
+    rho = sqrt(ex * ex + ey * ey + ez * ez)
+    dr = rho - radius_m
+    if dr * dr + z * z < wire2:
+        _pose(radius_m, centre_N, axis_N, point_N)     # raises its "on the wire" error
+    if rho < rho_axis:
         s = a2 + z * z
-        bz = 0.5 * MU0 * nia * a2 / (s * sqrt(s))
+        bz = bz_axis / (s * sqrt(s))
         bzz = -3.0 * z * bz / s
         q = -0.5 * bzz
         cn = bzz - q
@@ -466,14 +560,10 @@ def loop_field_and_jacobian(turns: float, current_A: float, radius_m: float,
                 ((q + cn * nx * nx, lxy, lxz),
                  (lxy, q + cn * ny * ny, lyz),
                  (lxz, lyz, q + cn * nz * nz)))
-    if rho * rho + z * z > _FAR_R2 * radius_m * radius_m:
-        m = nia * pi * radius_m * radius_m
-        return dipole_field_and_jacobian((m * nx, m * ny, m * nz),
+    if rho * rho + z * z > far2:
+        return dipole_field_and_jacobian((m_far * nx, m_far * ny, m_far * nz),
                                          (ex + z * nx, ey + z * ny, ez + z * nz))
-    ia = 1.0 / radius_m
     q, bz, d, bzz, brho = _kernel_all(rho * ia, (radius_m - rho) * ia, z * ia)
-    c = MU0 * nia * ia / pi
-    cg = c * ia
     irho = 1.0 / rho
     ex *= irho
     ey *= irho
