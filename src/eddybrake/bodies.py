@@ -71,7 +71,7 @@ from __future__ import annotations
 import math
 
 from . import orbit, rigid_body
-from .coil import dipole_field_and_jacobian, loop_field_and_jacobian, loop_moment
+from .coil import _check_coil, dipole_field_and_jacobian, loop_field_and_jacobian_fn, loop_moment
 from .vec import Mat3, Vec3, quat_to_dcm, unit
 
 #: Earth-field models of :class:`TargetModel`
@@ -178,6 +178,11 @@ class TargetModel:
         self._t0 = 0.0
         self._g = self._gdot = (0.0, 0.0, 0.0)
         self._acc = [0.0] * 12
+        # caches of the hot path (bit-identical: the same values, computed once)
+        self._coil_fn = None           # coil field + Jacobian of (N I, a): made on first use
+        self._pose_tau = None          # coil_pose(tau) of the last stage time (stages 2, 3 share it)
+        self._pose = None
+        self._substeps = (None, 1, 0.0)   # (h, substeps(h), h / substeps(h)) of the last step
 
     def set_coil(self, centre_N: Vec3, velocity_N: Vec3, axis_N: Vec3, ampere_turns_A: float,
                  radius_m: float, omega_CN_N: Vec3) -> None:
@@ -186,11 +191,15 @@ class TargetModel:
         (ECI).  Inside the step the centre falls freely and the axis turns with ``omega_CN_N``."""
         if not radius_m > 0.0:
             raise ValueError(f"coil radius must be > 0 m, got {radius_m!r}")
+        ampere_turns_A, radius_m = float(ampere_turns_A), float(radius_m)
+        if ampere_turns_A != self.coil_ampere_turns_A or radius_m != self.coil_radius_m:
+            self._coil_fn = None
+        self._pose_tau = None
         self.coil_centre_N = tuple(centre_N)
         self.coil_velocity_N = tuple(velocity_N)
         self.coil_axis_N = unit(tuple(axis_N))
-        self.coil_ampere_turns_A = float(ampere_turns_A)
-        self.coil_radius_m = float(radius_m)
+        self.coil_ampere_turns_A = ampere_turns_A
+        self.coil_radius_m = radius_m
         self.omega_CN_N = tuple(omega_CN_N)
         # Taylor coefficients of the free fall of the centre: g and dg/dt at the start
         c, v = self.coil_centre_N, self.coil_velocity_N
@@ -225,11 +234,30 @@ class TargetModel:
 
     def coil_field_at(self, r_N: Vec3, centre_N: Vec3, axis_N: Vec3) -> tuple[Vec3, Mat3]:
         """Coil field [T] and its Jacobian [T/m] at ``r_N`` for a coil at ``centre_N``, ``axis_N``."""
+        return (self._coil_fn or self._make_coil_fn())(centre_N, axis_N, r_N)
+
+    def _make_coil_fn(self):
+        """``(centre_N, axis_N, r_N) -> (B, Lambda)`` of the current coil (N I, a), kept until
+        they change: ``coil.loop_field_and_jacobian`` with its constants computed once, or the
+        dipole of ``coil.loop_moment`` (N I as the current: may be < 0) with ``N I pi a^2``
+        computed once (same expressions as those functions)."""
+        NI, a = self.coil_ampere_turns_A, self.coil_radius_m
         if self.coil_field == "exact":
-            return loop_field_and_jacobian(1.0, self.coil_ampere_turns_A, self.coil_radius_m,
-                                           centre_N, axis_N, r_N)
-        m = loop_moment(1.0, self.coil_ampere_turns_A, self.coil_radius_m, axis_N)  # N I as the current: may be < 0
-        return dipole_field_and_jacobian(m, (r_N[0] - centre_N[0], r_N[1] - centre_N[1], r_N[2] - centre_N[2]))
+            fn = loop_field_and_jacobian_fn(1.0, NI, a)
+        else:
+            _check_coil(1.0, NI, a)
+            k_moment = 1.0 * NI * math.pi * a * a
+
+            def fn(centre_N, axis_N, r_N):
+                nx, ny, nz = axis_N
+                nn = nx * nx + ny * ny + nz * nz
+                if not (nn > 0.0 and math.isfinite(nn)):
+                    loop_moment(1.0, NI, a, axis_N)            # raises its error
+                k = k_moment / math.sqrt(nn)
+                return dipole_field_and_jacobian((k * nx, k * ny, k * nz), (
+                    r_N[0] - centre_N[0], r_N[1] - centre_N[1], r_N[2] - centre_N[2]))
+        self._coil_fn = fn
+        return fn
 
     def loads(self, t: float, s) -> tuple[Vec3, Vec3]:
         """Force (ECI) and torque (target axes) at a stage; accumulates the coil reactions.
@@ -275,8 +303,13 @@ class TargetModel:
             nz = a20 * w0 + a21 * w1 + a22 * w2
             sx = sy = sz = 0.0
             if coil:
-                c, axis = self.coil_pose(t - self._t0)
-                Bc, Lc = self.coil_field_at((rx, ry, rz), c, axis)
+                tau = t - self._t0
+                if tau == self._pose_tau:                   # stage 3 at the time of stage 2
+                    c, axis = self._pose
+                else:
+                    c, axis = self._pose = self.coil_pose(tau)
+                    self._pose_tau = tau
+                Bc, Lc = (self._coil_fn or self._make_coil_fn())(c, axis, (rx, ry, rz))
                 o = self.omega_CN_N
                 ox, oy, oz = nx - o[0], ny - o[1], nz - o[2]             # eq 17, in N
                 sx = oy * Bc[2] - oz * Bc[1]                              # Omega = w x B (eq 3)
@@ -388,8 +421,11 @@ class TargetModel:
         centre) and the diagnostics ``B_coil_N``, ``F_eddy_N`` (= -F_tc_avg_N), ``T_eddy_T`` hold
         their averages over the step, with the RK4 weights (see the module docstring).
         """
-        n = substeps(h, self.internal_step_s)
-        dt = h / n
+        h_, n, dt = self._substeps
+        if h != h_:
+            n = substeps(h, self.internal_step_s)
+            dt = h / n
+            self._substeps = (h, n, dt)
         self._acc = [0.0] * 12
         self._calls = 0
         self._t0 = t
