@@ -460,7 +460,10 @@ def main(argv=None) -> int:
     p.add_argument("--_profile-child", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args._one:
-        print(json.dumps(measure_case(args._one, args.steps, args.repeats)))
+        from orchestrator.master import lean_gc
+        with lean_gc():      # every contender, as orchestrator/run.py steps
+            result = measure_case(args._one, args.steps, args.repeats)
+        print(json.dumps(result))
         return 0
     if args._profile_child:
         print(json.dumps(profile_child(args._profile_child, args.steps)))

@@ -24,7 +24,7 @@ from types import SimpleNamespace
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from orchestrator.master import Master  # noqa: E402
+from orchestrator.master import Master, lean_gc  # noqa: E402
 from orchestrator.ssp import load  # noqa: E402
 
 
@@ -35,11 +35,12 @@ def ours(ssp: str, steps: int, algorithm: str = "gauss-seidel") -> float:
     for _ in range(50):
         m.do_step()
     best = float("inf")
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            m.do_step()
-        best = min(best, (time.perf_counter() - t0) / steps)
+    with lean_gc():                    # as orchestrator/run.py steps
+        for _ in range(3):
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                m.do_step()
+            best = min(best, (time.perf_counter() - t0) / steps)
     m.terminate()
     return best * 1e6
 

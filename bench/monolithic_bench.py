@@ -162,7 +162,10 @@ def main(argv=None) -> int:
     p.add_argument("--_one", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args._one:
-        print(json.dumps(measure_case(args._one, args.steps, args.repeats)))
+        from orchestrator.master import lean_gc
+        with lean_gc():      # every contender, as orchestrator/run.py steps
+            result = measure_case(args._one, args.steps, args.repeats)
+        print(json.dumps(result))
         return 0
     if args.quick:
         args.steps, args.repeats = 100, 2

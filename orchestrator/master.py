@@ -20,7 +20,9 @@ the function, the time and the status.
 from __future__ import annotations
 
 import base64
+import contextlib
 import ctypes
+import gc
 import math
 import shutil
 import tempfile
@@ -58,6 +60,28 @@ class NonFiniteOutput(RuntimeError):
             msg = f"FMU '{component}': output '{variable}' became {value} at t = {time:g} s"
         super().__init__(msg)
         self.component, self.variable, self.time, self.value = component, variable, time, value
+
+
+@contextlib.contextmanager
+def lean_gc(young_threshold: int = 100_000):
+    """Python's cyclic garbage collector tuned for a long stepping loop (``with lean_gc(): ...``).
+
+    A macro step allocates a few hundred short-lived tuples and lists (none of them in reference
+    cycles: reference counting frees them), so the default young-generation threshold of 700
+    container allocations starts a collection every few steps, each scanning the young objects.
+    Inside the block the objects that exist already (FMUs, models, buffers) are frozen out of
+    the collector's scans (``gc.freeze``) and a young collection runs every ``young_threshold``
+    allocations: about 3 % of the Ariane-4 macro step (bench/cases_bench.py), memory still flat
+    (bench/memory_bench.py).  Cycles are still collected.  The previous settings are restored.
+    """
+    previous = gc.get_threshold()
+    gc.freeze()
+    gc.set_threshold(young_threshold, previous[1], previous[2])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*previous)
+        gc.unfreeze()
 
 
 class _Slave:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import signal
 import sys
 import time as _time
@@ -27,9 +26,9 @@ if __package__ in (None, ""):  # run as a script: make the repository importable
 from orchestrator import checkpoint  # noqa: E402
 from orchestrator.checkpoint import CheckpointError  # noqa: E402
 from orchestrator.conditions import Condition, ConditionError, FirstTrue  # noqa: E402
-from orchestrator.master import STATUS, FMUError, Master, NonFiniteOutput  # noqa: E402
+from orchestrator.master import STATUS, FMUError, Master, NonFiniteOutput, lean_gc  # noqa: E402
 from orchestrator.recorder import CsvRecorder, RecorderError  # noqa: E402
-from orchestrator.ssp import NS, SSPError, apply_overrides, fmu_variables, load, one_line  # noqa: E402
+from orchestrator.ssp import SSPError, apply_overrides, fmu_variables, load, one_line  # noqa: E402
 
 RUN_ANNOTATION = "org.eddybrake.run"
 EB_NS = "https://eddybrake.org/SSP/RunAnnotations"
@@ -438,57 +437,58 @@ def _loop(master, recorder, conditions, n_steps, every, stop, quiet, checkpoint_
     handler = lambda s, f: interrupted.append(s)  # noqa: E731
     old = signal.signal(signal.SIGINT, handler)
     old_term = signal.signal(signal.SIGTERM, handler)
-    try:
-        for k in range(first, n_steps + 1):
-            master.do_step()
-            if k % every == 0 or k == n_steps:
-                recorder.write(master.time, master.values())
-            if conditions:
-                try:
-                    if pending:
-                        i = first_warning()
-                        while i >= 0:          # report each warning that holds now, once
-                            _warn(pending.pop(i), warnings, master.time, bar)
-                            first_warning = FirstTrue([c for c, _ in pending], sources)
+    with lean_gc():   # a long loop of short-lived objects (orchestrator.master.lean_gc)
+        try:
+            for k in range(first, n_steps + 1):
+                master.do_step()
+                if k % every == 0 or k == n_steps:
+                    recorder.write(master.time, master.values())
+                if conditions:
+                    try:
+                        if pending:
                             i = first_warning()
-                    i = first_stop()
-                except ConditionError as exc:
-                    raise ConditionError(f"{exc} at t = {master.time:g} s") from None
-                hit = None if i < 0 else stops[i][1:]
-                if hit is not None:
+                            while i >= 0:          # report each warning that holds now, once
+                                _warn(pending.pop(i), warnings, master.time, bar)
+                                first_warning = FirstTrue([c for c, _ in pending], sources)
+                                i = first_warning()
+                        i = first_stop()
+                    except ConditionError as exc:
+                        raise ConditionError(f"{exc} at t = {master.time:g} s") from None
+                    hit = None if i < 0 else stops[i][1:]
+                    if hit is not None:
+                        if k % every:
+                            recorder.write(master.time, master.values())
+                        result["stop_reason"] = hit[0]
+                        result["stop_kind"] = hit[1]
+                        result["stop_condition_time_s"] = master.time
+                        if hit[1] == "goal":
+                            result["time_to_threshold_s"] = master.time
+                        break
+                if interrupted:
+                    if save is not None and k < n_steps:
+                        save(k, warnings)      # before the extra row: a resume cuts that row off
+                        result["interrupted"] = True
                     if k % every:
                         recorder.write(master.time, master.values())
-                    result["stop_reason"] = hit[0]
-                    result["stop_kind"] = hit[1]
-                    result["stop_condition_time_s"] = master.time
-                    if hit[1] == "goal":
-                        result["time_to_threshold_s"] = master.time
+                    result["stop_reason"] = ("interrupted by the user" if interrupted[0] == signal.SIGINT
+                                             else "interrupted by SIGTERM")
+                    result["stop_kind"] = "interrupted"
+                    result["signal"] = int(interrupted[0])
                     break
-            if interrupted:
-                if save is not None and k < n_steps:
-                    save(k, warnings)      # before the extra row: a resume cuts that row off
-                    result["interrupted"] = True
-                if k % every:
-                    recorder.write(master.time, master.values())
-                result["stop_reason"] = ("interrupted by the user" if interrupted[0] == signal.SIGINT
-                                         else "interrupted by SIGTERM")
-                result["stop_kind"] = "interrupted"
-                result["signal"] = int(interrupted[0])
-                break
-            if checkpoint_steps and k % checkpoint_steps == 0 and k < n_steps:
-                save(k, warnings)
-            if bar is not None and k - last >= 1000:
-                wall = _time.perf_counter() - t0
-                bar.update(k - last)
-                last = k
-                bar.set_postfix_str(f"t={master.time:.0f}s RTF={(k - first + 1) * master.step_size / wall:,.0f}"
-                                    if wall else "")
-    finally:
-        signal.signal(signal.SIGINT, old)
-        signal.signal(signal.SIGTERM, old_term)
-        if bar is not None:
-            bar.update(master.steps - last)
-            bar.close()
+                if checkpoint_steps and k % checkpoint_steps == 0 and k < n_steps:
+                    save(k, warnings)
+                if bar is not None and k - last >= 1000:
+                    wall = _time.perf_counter() - t0
+                    bar.update(k - last)
+                    last = k
+                    bar.set_postfix_str(f"t={master.time:.0f}s RTF={(k - first + 1) * master.step_size / wall:,.0f}"
+                                        if wall else "")
+        finally:
+            signal.signal(signal.SIGINT, old)
+            signal.signal(signal.SIGTERM, old_term)
+            if bar is not None:
+                bar.update(master.steps - last)
+                bar.close()
     return result
 
 

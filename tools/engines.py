@@ -338,8 +338,10 @@ class _Ours:
         self.m.initialize()
 
     def step(self, n: int = 1) -> None:
-        for _ in range(n):
-            self.m.do_step()
+        from orchestrator.master import lean_gc
+        with lean_gc():                  # as orchestrator/run.py steps
+            for _ in range(n):
+                self.m.do_step()
 
     def read(self, names: list[str]) -> list:
         out = []
