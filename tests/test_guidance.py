@@ -799,3 +799,180 @@ def test_polynomial_roots_against_numpy():
         assert ours.size == ref.size
         for r in ref:
             assert np.min(np.abs(ours - r)) <= 1e-9 * max(1.0, abs(r))
+
+
+# ----------------------------------------------------------------------------------------------
+# the unrolled hot path (guidance_errors, Controller.step) against the composed kernels, bit
+# for bit: a refactoring check of the same arithmetic, the physics truths are the tests above
+# ----------------------------------------------------------------------------------------------
+
+def bits(x):
+    """Exact identity of nested float data (distinguishes -0.0 from 0.0 and compares NaN)."""
+    if isinstance(x, (tuple, list)):
+        return tuple(bits(v) for v in x)
+    return float(x).hex() if isinstance(x, float) else x
+
+
+def outcome(fn, *args):
+    """bits() of the result, or the type and message of the exception raised."""
+    try:
+        return bits(fn(*args))
+    except (ValueError, ZeroDivisionError) as exc:
+        return type(exc), str(exc)
+
+
+def composed_guidance_errors(s, axis_C, d, theta_d, law, mode):
+    """guidance_errors composed from the vec.py operations and the one-equation kernels."""
+    from eddybrake import vec
+    r = vec.sub(s.r_TN_N, s.r_CN_N)
+    r_dot = vec.sub(s.v_TN_N, s.v_CN_N)
+    r_norm = vec.norm(r)
+    u_r = vec.scale(1.0 / r_norm, r)
+    u_r_dot = vec.scale(1.0 / r_norm, vec.sub(r_dot, vec.scale(vec.dot(u_r, r_dot), u_r)))
+    m_hat = vec.quat_rotate(s.q_CN, axis_C)
+    omega_c = vec.quat_rotate(s.q_CN, s.omega_CN_C)
+    omega_t = vec.quat_rotate(s.q_TN, s.omega_TN_T)
+    e = g.pointing_error_vector(u_r, m_hat)
+    e_norm = vec.norm(e)
+    if law == "cosine":
+        eps = g.pointing_error_cosine(u_r, m_hat, theta_d)
+        eps_dot = g.pointing_error_rate_cosine(u_r, u_r_dot, m_hat, omega_c)
+        a_C = vec.quat_rotate_inv(s.q_CN, e)
+        p_C, d_C = vec.scale(eps, a_C), vec.scale(eps_dot, a_C)
+    elif law == "linear2d":
+        eps = g.pointing_error_linear2d(u_r, m_hat, theta_d)
+        eps_dot = g.pointing_error_rate_linear2d(r, r_dot, m_hat, vec.cross(omega_c, m_hat))
+        k_C = vec.quat_rotate_inv(s.q_CN, (0.0, 0.0, 1.0))
+        p_C, d_C = vec.scale(eps, k_C), vec.scale(eps_dot, k_C)
+    else:
+        e_dot = g.pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c)
+        eps, eps_dot = e_norm, (vec.dot(e, e_dot) / e_norm if e_norm > 0.0 else 0.0)
+        p_C, d_C = vec.quat_rotate_inv(s.q_CN, e), vec.quat_rotate_inv(s.q_CN, e_dot)
+    return g.GuidanceErrors(
+        r_norm=r_norm, u_r_N=u_r, omega_c_N=omega_c, eps_r=g.distance_error(r_norm, d),
+        eps_r_dot=(vec.dot(u_r, r_dot) / d if mode == "derivative" else vec.norm(r_dot) / d),
+        eps_theta=eps, eps_theta_dot=eps_dot, pointing_angle=g.pointing_angle(u_r, m_hat),
+        eps_a=g.relative_attitude_angle(s.q_CN, s.q_TN), eps_a_dot_N=vec.sub(omega_t, omega_c),
+        omega_c=vec.norm(omega_c), p_C=p_C, d_C=d_C)
+
+
+def edge_sensed(rng, k):
+    """Random states, every fourth one with exact alignments, zeros and signed zeros; some with
+    lists (as the FMU passes them) or integers in place of tuples of floats."""
+    s = random_sensed(rng)
+    kind = k % 8
+    if kind == 1:      # coil axis exactly on the line of sight: e = 0
+        s = s._replace(q_CN=(1.0, 0.0, 0.0, 0.0),
+                       r_TN_N=(s.r_CN_N[0] + 10.0, s.r_CN_N[1], s.r_CN_N[2]))
+    elif kind == 3:
+        s = s._replace(omega_CN_C=(0.0, -0.0, 0.0), v_TN_N=s.v_CN_N, q_TN=s.q_CN)
+    elif kind == 5:
+        s = s._replace(q_CN=(-0.0, 0.0, -0.0, 1.0), omega_TN_T=(0, 0, 0), q_TN=(1, 0, 0, 0))
+    elif kind == 7:
+        s = Sensed(*(list(f) for f in s))
+    return s
+
+
+@pytest.mark.parametrize("law", g.POINTING_LAWS)
+@pytest.mark.parametrize("mode", g.EPS_R_DOT_MODES)
+def test_guidance_errors_bits_match_composed_kernels(law, mode):
+    """The scalar-unrolled guidance_errors gives the bits of the kernels it writes out."""
+    rng = np.random.default_rng(RNG_SEED)
+    for k in range(300):
+        s = edge_sensed(rng, k)
+        axis = [(1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.6, 0.0, 0.8)][k % 3]
+        theta_d = 0.0 if law == "vector" else [0.0, -0.0, 0.3][k % 3]
+        got = outcome(g.guidance_errors, s, axis, 10.0, theta_d, law, mode)
+        assert got == outcome(composed_guidance_errors, s, axis, 10.0, theta_d, law, mode)
+
+
+class ComposedController:
+    """Controller.step composed from evaluate(), maneuvers(), DelayLine and the eq (42) sums."""
+
+    def __init__(self, params):
+        self.ctrl = Controller(params)
+        p = self.ctrl.params
+        self.rng = random.Random(p.seed)
+        self.line = DelayLine(p.delay_s, g.COMMAND_WIDTH)
+        self.dv_printed = self.dv_combined = 0.0
+
+    def step(self, t, h, s):
+        from eddybrake import vec
+        p = self.ctrl.params
+        err, (f1, f2, tq) = self.ctrl.evaluate(s)
+        chi = tuple(g._SQRT3 * p.chi_cm * (2.0 * self.rng.random() - 1.0) for _ in range(5))
+        if p.inaccuracy_mode == "gains":
+            gains = tuple(gi * (1.0 + x) for gi, x in zip(self.ctrl._gains, chi))
+            i1, i2, it = g.maneuvers(err, gains, p.mass_kg, p.desired_distance_m,
+                                     self.ctrl._inertia)
+        else:
+            i1, i2, it = (vec.scale(1.0 + x, f) for x, f in zip(chi, (f1, f2, tq)))
+        self.line.push(t, i1 + i2 + it)
+        t1 = t + h
+        acc = [0.0] * 9
+        dv = [0.0] * 4
+        for dur, v in self.line.pieces(t, t1):
+            for i in range(9):
+                acc[i] += dur * v[i]
+            dv[0] += dur * vec.norm(v[0:3])
+            dv[1] += dur * vec.norm(v[3:6])
+            dv[2] += dur * vec.norm(vec.add(v[0:3], v[3:6]))
+            dv[3] += dur * vec.norm(v[6:9])
+        self.line.release(t1)
+        avg = [a * (1.0 / h) for a in acc]
+        inv_m = 1.0 / p.mass_kg
+        dv_torque = dv[3] * inv_m / p.d_th_m
+        self.dv_printed += (dv[0] + dv[1]) * inv_m + dv_torque
+        self.dv_combined += dv[2] * inv_m + dv_torque
+        return StepOutput(t, h, err.eps_r, err.eps_r_dot, err.eps_theta, err.eps_theta_dot,
+                          err.pointing_angle, err.eps_a, vec.norm(err.eps_a_dot_N), err.omega_c,
+                          f1, f2, tq, tuple(avg[0:3]), tuple(avg[3:6]), tuple(avg[6:9]), chi,
+                          self.dv_printed, self.dv_combined)
+
+
+@pytest.mark.parametrize("law", g.POINTING_LAWS)
+@pytest.mark.parametrize("inaccuracy", g.INACCURACY_MODES)
+@pytest.mark.parametrize("delay,chi_cm", [(0.0, 0.0), (2.0, 0.01), (1.3, 0.2), (2.0, 0.0)])
+def test_step_bits_match_composed_controller(law, inaccuracy, delay, chi_cm):
+    """Controller.step (maneuvers, delay line and averages written out) gives the bits of the
+    same step composed from the public pieces: outputs, delay-line state and random stream,
+    over uniform and varying steps."""
+    params = dict(pointing_law=law, inaccuracy_mode=inaccuracy, delay_s=delay, chi_cm=chi_cm,
+                  seed=3, eps_r_dot_mode="literal" if delay == 1.3 else "derivative",
+                  desired_angle_rad=0.2 if law == "linear2d" else 0.0,
+                  coil_axis_C=(1.0, 0.0, 0.0),
+                  inertia_C=random_inertia(np.random.default_rng(RNG_SEED)),
+                  tau_m3=math.inf if chi_cm == 0.2 else 700.0)
+    fast, ref = Controller(params), ComposedController(params)
+    hs = [1.0] if delay == 2.0 else [0.7, 1.0, 0.25, 1.9]
+    t = 0.0
+    for k in range(60):
+        h = hs[k % len(hs)]
+        s = trajectory_state(t)
+        assert bits(fast.step(t, h, s)) == bits(ref.step(t, h, s))
+        t += h
+    assert bits(fast.get_state()[6:8]) == bits((ref.rng.getstate(), ref.line.get_state()))
+
+
+def test_sensed_check_names_the_field():
+    """The one-sum finiteness check: every non-finite component of every field is reported
+    with the field's name and value; finite values whose sum overflows pass; a field that is
+    too short is named too."""
+    s = trajectory_state(3.0)
+    ctrl = Controller(PARAMS)
+    for name in Sensed._fields:
+        size = len(getattr(s, name))
+        for i in range(size):
+            for bad in (math.nan, math.inf, -math.inf):
+                value = list(getattr(s, name))
+                value[i] = bad
+                with pytest.raises(ValueError) as exc:
+                    ctrl.step(0.0, 1.0, s._replace(**{name: value}))
+                assert str(exc.value) == f"sensed.{name} must be finite, got {tuple(value)}"
+    two_bad = s._replace(v_CN_N=(math.nan, 0.0, 0.0), omega_TN_T=(0.0, math.inf, 0.0))
+    with pytest.raises(ValueError, match=r"^sensed\.v_CN_N must be finite"):
+        g._check_sensed(two_bad)
+    g._check_sensed(s._replace(r_TN_N=(1.5e308, 1.5e308, 0.0), r_CN_N=(1.5e308, 1.0, 0.0)))
+    with pytest.raises(ValueError, match=r"sensed\.q_TN must have 4 components"):
+        g._check_sensed(s._replace(q_TN=(1.0, 0.0, 0.0)))
+    assert ctrl.get_state()[3] == 0          # rejected steps leave no trace

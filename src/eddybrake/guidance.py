@@ -33,7 +33,7 @@ from math import atan2, cos, floor, isfinite, pi, sqrt
 from typing import NamedTuple, Sequence
 
 from .vec import (Mat3, Quat, Vec3, add, cross, dot, mat_vec, norm, quat_conj, quat_mul,
-                  quat_rotate, quat_rotate_inv, scale, sub)
+                  quat_rotate, scale)
 
 __all__ = [
     "POINTING_LAWS", "EPS_R_DOT_MODES", "INACCURACY_MODES", "COMMAND_WIDTH",
@@ -56,6 +56,9 @@ _Z_N: Vec3 = (0.0, 0.0, 1.0)
 _SQRT3 = sqrt(3.0)
 _STATE_TAG = "eddybrake.guidance.Controller"
 _STATE_VERSION = 1
+#: ``_tuple_new(NT, values)`` builds the NamedTuple ``NT`` from ``values`` in field order without
+#: its Python-level ``__new__`` (a few tenths of a microsecond less on the hot path).
+_tuple_new = tuple.__new__
 
 
 # --------------------------------------------------------------------------------------------
@@ -81,16 +84,30 @@ class Sensed(NamedTuple):
     omega_TN_T: Vec3
 
 
+_SENSED_SIZES = (3, 3, 3, 3, 4, 3, 4, 3)
+
+
 def _check_sensed(s: Sensed) -> None:
-    """Cheap finiteness check (one isfinite on a sum); names the offending field."""
-    total = 0.0
-    for value in s:
-        total += value[0] + value[1] + value[2] + (value[3] if len(value) == 4 else 0.0)
-    if isfinite(total):
-        return
-    for name, value in zip(Sensed._fields, s):
+    """Finiteness of every sensed component; ``ValueError`` naming the first bad field.
+
+    Hot path (once per controller step): one ``isfinite`` on the sum of all 26 components (NaN
+    and inf propagate through a sum); the per-field search only when that sum is not finite or
+    a field is too short (an overflowing sum of finite values finds nothing and passes).
+    """
+    r_t, v_t, r_c, v_c, q_c, w_c, q_t, w_t = s
+    try:
+        if isfinite(r_t[0] + r_t[1] + r_t[2] + v_t[0] + v_t[1] + v_t[2]
+                    + r_c[0] + r_c[1] + r_c[2] + v_c[0] + v_c[1] + v_c[2]
+                    + q_c[0] + q_c[1] + q_c[2] + q_c[3] + w_c[0] + w_c[1] + w_c[2]
+                    + q_t[0] + q_t[1] + q_t[2] + q_t[3] + w_t[0] + w_t[1] + w_t[2]):
+            return
+    except (IndexError, TypeError):
+        pass
+    for name, value, size in zip(Sensed._fields, s, _SENSED_SIZES):
         if not all(isfinite(x) for x in value):
             raise ValueError(f"sensed.{name} must be finite, got {tuple(value)}")
+        if len(value) < size:
+            raise ValueError(f"sensed.{name} must have {size} components, got {tuple(value)}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -509,59 +526,91 @@ def guidance_errors(s: Sensed, coil_axis_C: Vec3, d: float, theta_d: float = 0.0
     -------
     GuidanceErrors
     """
-    q_CN = s.q_CN
-    r = sub(s.r_TN_N, s.r_CN_N)
-    r_dot = sub(s.v_TN_N, s.v_CN_N)
-    r_norm = norm(r)
+    # Written out on scalars on purpose (hot path: once per controller step).  Each block is the
+    # vec.py / kernel expression named in its comment with the same floating-point operations
+    # in the same order, so the bits are those of the kernels (test_guidance_errors_bits_*).
+    r_t, v_t, r_c, v_c, q_CN, omega_CN_C, q_TN, omega_TN_T = s
+    rx, ry, rz = r_t[0] - r_c[0], r_t[1] - r_c[1], r_t[2] - r_c[2]          # r = sub(r_t, r_c)
+    vx, vy, vz = v_t[0] - v_c[0], v_t[1] - v_c[1], v_t[2] - v_c[2]          # r_dot
+    r_norm = sqrt(rx * rx + ry * ry + rz * rz)
     if r_norm == 0.0:
         raise ValueError("sensed relative position r_TN_N - r_CN_N must be non-zero, got 0 m")
-    u_r = scale(1.0 / r_norm, r)
-    u_r_dot = scale(1.0 / r_norm, sub(r_dot, scale(dot(u_r, r_dot), u_r)))
-    m_hat = quat_rotate(q_CN, coil_axis_C)
-    omega_c_N = quat_rotate(q_CN, s.omega_CN_C)
-    omega_t_N = quat_rotate(s.q_TN, s.omega_TN_T)
+    inv_r = 1.0 / r_norm
+    u_r = ux, uy, uz = inv_r * rx, inv_r * ry, inv_r * rz                # scale(1/|r|, r)
+    u_dot_v = ux * vx + uy * vy + uz * vz                                   # dot(u_r, r_dot)
+    # u_r_dot = scale(1/|r|, sub(r_dot, scale(dot(u_r, r_dot), u_r)))
+    udx, udy, udz = (inv_r * (vx - u_dot_v * ux), inv_r * (vy - u_dot_v * uy),
+                     inv_r * (vz - u_dot_v * uz))
+    # m_hat = quat_rotate(q_CN, coil_axis_C), omega_c_N = quat_rotate(q_CN, omega_CN_C)
+    qw, qx, qy, qz = q_CN
+    a0, a1, a2 = coil_axis_C
+    tx, ty, tz = 2.0 * (qy * a2 - qz * a1), 2.0 * (qz * a0 - qx * a2), 2.0 * (qx * a1 - qy * a0)
+    mx = a0 + qw * tx + qy * tz - qz * ty
+    my = a1 + qw * ty + qz * tx - qx * tz
+    mz = a2 + qw * tz + qx * ty - qy * tx
+    a0, a1, a2 = omega_CN_C
+    tx, ty, tz = 2.0 * (qy * a2 - qz * a1), 2.0 * (qz * a0 - qx * a2), 2.0 * (qx * a1 - qy * a0)
+    omega_c_N = wx, wy, wz = (a0 + qw * tx + qy * tz - qz * ty, a1 + qw * ty + qz * tx - qx * tz,
+                              a2 + qw * tz + qx * ty - qy * tx)
+    otx, oty, otz = quat_rotate(q_TN, omega_TN_T)                           # omega_t_N
 
     eps_r = (r_norm - d) / d
     if eps_r_dot_mode == "derivative":
-        eps_r_dot = dot(u_r, r_dot) / d
+        eps_r_dot = u_dot_v / d
     elif eps_r_dot_mode == "literal":
-        eps_r_dot = norm(r_dot) / d
+        eps_r_dot = sqrt(vx * vx + vy * vy + vz * vz) / d                  # norm(r_dot) / d
     else:
         raise ValueError(f"eps_r_dot_mode must be one of {EPS_R_DOT_MODES}, "
                          f"got {eps_r_dot_mode!r}")
 
-    e = cross(m_hat, u_r)
-    e_norm = norm(e)
-    psi = atan2(e_norm, dot(m_hat, u_r))
+    ex, ey, ez = my * uz - mz * uy, mz * ux - mx * uz, mx * uy - my * ux     # e = m_hat x u_r
+    e_norm = sqrt(ex * ex + ey * ey + ez * ez)
+    m_dot_u = mx * ux + my * uy + mz * uz        # dot(m_hat, u_r), bitwise = dot(u_r, m_hat)
+    psi = atan2(e_norm, m_dot_u)
+    # m_hat_dot = omega_c x m_hat
+    mdx, mdy, mdz = wy * mz - wz * my, wz * mx - wx * mz, wx * my - wy * mx
+    q_NC = (q_CN[0], -q_CN[1], -q_CN[2], -q_CN[3])   # quat_rotate(q_NC, .) = quat_rotate_inv(q_CN, .)
     if pointing_law == "cosine":
-        eps_theta = cos(theta_d) - dot(u_r, m_hat)
-        eps_theta_dot = -dot(cross(omega_c_N, m_hat), u_r) - dot(u_r_dot, m_hat)
-        axis_C = quat_rotate_inv(q_CN, e)
-        p_C = scale(eps_theta, axis_C)
-        d_C = scale(eps_theta_dot, axis_C)
+        eps_theta = cos(theta_d) - m_dot_u                                  # eq 36
+        eps_theta_dot = (-(mdx * ux + mdy * uy + mdz * uz)                  # eq 38
+                         - (udx * mx + udy * my + udz * mz))
+        ax, ay, az = quat_rotate(q_NC, (ex, ey, ez))                        # axis in C
+        p_C = (eps_theta * ax, eps_theta * ay, eps_theta * az)
+        d_C = (eps_theta_dot * ax, eps_theta_dot * ay, eps_theta_dot * az)
     elif pointing_law == "linear2d":
+        m_hat = (mx, my, mz)
         eps_theta = pointing_error_linear2d(u_r, m_hat, theta_d)
-        eps_theta_dot = pointing_error_rate_linear2d(r, r_dot, m_hat, cross(omega_c_N, m_hat))
-        k_C = quat_rotate_inv(q_CN, _Z_N)
-        p_C = scale(eps_theta, k_C)
-        d_C = scale(eps_theta_dot, k_C)
+        eps_theta_dot = pointing_error_rate_linear2d((rx, ry, rz), (vx, vy, vz), m_hat,
+                                                     (mdx, mdy, mdz))
+        kx, ky, kz = quat_rotate(q_NC, _Z_N)
+        p_C = (eps_theta * kx, eps_theta * ky, eps_theta * kz)
+        d_C = (eps_theta_dot * kx, eps_theta_dot * ky, eps_theta_dot * kz)
     elif pointing_law == "vector":
         if theta_d != 0.0:
             raise ValueError("desired_angle_rad must be 0 rad with pointing_law 'vector', "
                              f"got {theta_d}")
-        e_dot = pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c_N)
+        # e_dot = add(cross(m_hat_dot, u_r), cross(m_hat, u_r_dot)), pointing_error_rate_vector
+        edx = (mdy * uz - mdz * uy) + (my * udz - mz * udy)
+        edy = (mdz * ux - mdx * uz) + (mz * udx - mx * udz)
+        edz = (mdx * uy - mdy * ux) + (mx * udy - my * udx)
         eps_theta = e_norm
-        eps_theta_dot = dot(e, e_dot) / e_norm if e_norm > 0.0 else 0.0
-        p_C = quat_rotate_inv(q_CN, e)
-        d_C = quat_rotate_inv(q_CN, e_dot)
+        eps_theta_dot = (ex * edx + ey * edy + ez * edz) / e_norm if e_norm > 0.0 else 0.0
+        p_C = quat_rotate(q_NC, (ex, ey, ez))
+        d_C = quat_rotate(q_NC, (edx, edy, edz))
     else:
         raise ValueError(f"pointing_law must be one of {POINTING_LAWS}, got {pointing_law!r}")
 
-    return GuidanceErrors(
-        r_norm=r_norm, u_r_N=u_r, omega_c_N=omega_c_N, eps_r=eps_r, eps_r_dot=eps_r_dot,
-        eps_theta=eps_theta, eps_theta_dot=eps_theta_dot, pointing_angle=psi,
-        eps_a=relative_attitude_angle(q_CN, s.q_TN), eps_a_dot_N=sub(omega_t_N, omega_c_N),
-        omega_c=norm(omega_c_N), p_C=p_C, d_C=d_C)
+    # eps_a: relative_attitude_angle(q_CN, q_TN), quat_mul(quat_conj(q_CN), q_TN)
+    pw, px, py, pz = q_NC
+    qw, qx, qy, qz = q_TN
+    aw = pw * qw - px * qx - py * qy - pz * qz
+    ax = pw * qx + px * qw + py * qz - pz * qy
+    ay = pw * qy - px * qz + py * qw + pz * qx
+    az = pw * qz + px * qy - py * qx + pz * qw
+    eps_a = 2.0 * atan2(sqrt(ax * ax + ay * ay + az * az), abs(aw))
+    return _tuple_new(GuidanceErrors, (
+        r_norm, u_r, omega_c_N, eps_r, eps_r_dot, eps_theta, eps_theta_dot, psi, eps_a,
+        (otx - wx, oty - wy, otz - wz), sqrt(wx * wx + wy * wy + wz * wz), p_C, d_C))
 
 
 def nominal_gains(tau_m: Sequence[float]) -> tuple[float, float, float, float, float]:
@@ -613,6 +662,8 @@ class DelayLine:
     exactly (the impulse over the interval is preserved), seed 000 eq (47).  ``delay_s`` is any
     value >= 0, not tied to the sample step.  :meth:`release` forgets what no query starting at
     or after a time can need, so memory stays bounded by about ``delay_s / h + 2`` samples.
+    :meth:`Controller.step` performs push / pieces / release on the line's own lists, written
+    out on its hot path (same operations and checks; the state stays the line's).
 
     Parameters
     ----------
@@ -924,6 +975,15 @@ class Controller:
         self._dv_printed = 0.0
         self._dv_combined = 0.0
         self._last: StepOutput | None = None
+        # per-step constants of :meth:`step` (one unpack instead of ~20 attribute lookups);
+        # the products are those step's formulas evaluate first, so hoisting them is exact
+        md = params.mass_kg * params.desired_distance_m          # m_c d of eqs 39, 40
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = self._inertia
+        self._step_constants = (
+            self._axis_C, params.desired_distance_m, params.desired_angle_rad,
+            params.pointing_law, params.eps_r_dot_mode, md, md * self._gains[2], self._gains,
+            i00, i01, i02, i10, i11, i12, i20, i21, i22, _SQRT3 * params.chi_cm,
+            params.inaccuracy_mode == "gains", 1.0 / params.mass_kg, params.d_th_m)
 
     # -- the control evaluation ---------------------------------------------------------
 
@@ -950,58 +1010,120 @@ class Controller:
         -------
         StepOutput
         """
+        # Hot path (once per macro step, 10^6-10^7 times a run): maneuvers(), DelayLine.push /
+        # .pieces / .release and the averaging are written out on scalars here, with the same
+        # floating-point operations in the same order as those functions (the bits are checked
+        # against them by tests/test_guidance.py), and the same checks and error messages.
         if not (isfinite(t) and isfinite(h) and h > 0.0):
             raise ValueError(f"h must be > 0 s and t, h finite, got t={t!r}, h={h!r}")
-        if self._t_next is not None and t < self._t_next - 1e-9 * max(1.0, abs(t)):
-            raise ValueError(f"t must be >= {self._t_next} s (end of the previous step), got {t}")
+        t_next = self._t_next
+        # (t < t_next first: t >= t_next passes the slack test too, without computing it)
+        if t_next is not None and t < t_next and t < t_next - 1e-9 * max(1.0, abs(t)):
+            raise ValueError(f"t must be >= {t_next} s (end of the previous step), got {t}")
         _check_sensed(sensed)
-        p = self.params
-        err, (f1, f2, tq) = self.evaluate(sensed)
+        (axis_C, d, theta_d, law, mode, md, k3, (g1, g2, g3, g4, g5), i00, i01, i02, i10, i11, i12,
+         i20, i21, i22, c, gains_mode, inv_m, d_th) = self._step_constants
+        (_, (ux, uy, uz), (wx, wy, wz), eps_r, eps_r_dot, eps_theta, eps_theta_dot, psi, eps_a,
+         (adx, ady, adz), omega_c, (px, py, pz), (dx, dy, dz)) = guidance_errors(
+            sensed, axis_C, d, theta_d, law, mode)
 
+        # nominal maneuvers, eqs 39-41 (force_mc1, force_mc2, torque_mc1 with the nominal gains)
+        cx, cy, cz = wy * uz - wz * uy, wz * ux - wx * uz, wx * uy - wy * ux   # omega_c x u_r
+        k1 = md * (g1 * eps_r + g2 * eps_r_dot)
+        f1 = (k1 * ux, k1 * uy, k1 * uz)
+        f2 = (k3 * cx, k3 * cy, k3 * cz)
+        bx, by, bz = g4 * px + g5 * dx, g4 * py + g5 * dy, g4 * pz + g5 * dz
+        tq = (i00 * bx + i01 * by + i02 * bz, i10 * bx + i11 * by + i12 * bz,
+              i20 * bx + i21 * by + i22 * bz)
+
+        # inaccuracy, eqs 44-46: five draws chi_i = sqrt(3) chi_cm (2 RND - 1) every sample
         rnd = self._rng.random
-        c = _SQRT3 * p.chi_cm
         chi = (c * (2.0 * rnd() - 1.0), c * (2.0 * rnd() - 1.0), c * (2.0 * rnd() - 1.0),
                c * (2.0 * rnd() - 1.0), c * (2.0 * rnd() - 1.0))
-        if p.inaccuracy_mode == "gains":
-            g = self._gains
-            gains = (g[0] * (1.0 + chi[0]), g[1] * (1.0 + chi[1]), g[2] * (1.0 + chi[2]),
-                     g[3] * (1.0 + chi[3]), g[4] * (1.0 + chi[4]))
-            i1, i2, it = maneuvers(err, gains, p.mass_kg, p.desired_distance_m, self._inertia)
+        if gains_mode and c == 0.0:
+            # chi_i = +-0 exactly: 1 + chi_i = 1 and R_mi (1 + chi_i) = R_mi, bit for bit
+            command = f1 + f2 + tq
+        elif gains_mode:
+            # the same three maneuvers with the issued gains R_mi (1 + chi_i)
+            j1, j2, j3, j4, j5 = (g1 * (1.0 + chi[0]), g2 * (1.0 + chi[1]), g3 * (1.0 + chi[2]),
+                                  g4 * (1.0 + chi[3]), g5 * (1.0 + chi[4]))
+            k1 = md * (j1 * eps_r + j2 * eps_r_dot)
+            k2 = md * j3
+            bx, by, bz = j4 * px + j5 * dx, j4 * py + j5 * dy, j4 * pz + j5 * dz
+            command = (k1 * ux, k1 * uy, k1 * uz, k2 * cx, k2 * cy, k2 * cz,
+                       i00 * bx + i01 * by + i02 * bz, i10 * bx + i11 * by + i12 * bz,
+                       i20 * bx + i21 * by + i22 * bz)
         else:
-            i1 = scale(1.0 + chi[0], f1)
-            i2 = scale(1.0 + chi[1], f2)
-            it = scale(1.0 + chi[2], tq)
+            # (1 + chi_i) on the maneuvers (eq 47): scale(1 + chi_i, .) of F_mc1, F_mc2, T_mc1
+            j1, j2, j3 = 1.0 + chi[0], 1.0 + chi[1], 1.0 + chi[2]
+            command = (j1 * f1[0], j1 * f1[1], j1 * f1[2], j2 * f2[0], j2 * f2[1], j2 * f2[2],
+                       j3 * tq[0], j3 * tq[1], j3 * tq[2])
 
-        delay = self._delay
-        delay.push(t, i1 + i2 + it)
+        # DelayLine.push(t, command)
+        line = self._delay
+        times, values = line._times, line._values
+        if times and not t > times[-1]:
+            raise ValueError(f"sample time t must be > {times[-1]} s (last sample), got {t}")
+        if line._t_first is None:
+            line._t_first = float(t)
+        times.append(float(t))
+        values.append(command)
+        # DelayLine.pieces(t, t1) (t1 >= t since h > 0), each piece accumulated at once: the
+        # impulse of the executed maneuvers and the Delta-V integrals of eq (42)
         t1 = t + h
-        acc = [0.0] * COMMAND_WIDTH
+        horizon = line._horizon
+        if horizon is not None and t < horizon and t < horizon - 1e-9 * max(1.0, abs(t)):
+            raise ValueError(f"interval start t0 must be >= {horizon} s (released), got {t}")
+        s0 = t - line.delay_s
+        s1 = t1 - line.delay_s
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
         dv_f1 = dv_f2 = dv_f12 = dv_t = 0.0
-        for dur, v in delay.pieces(t, t1):
-            for i in range(COMMAND_WIDTH):
-                acc[i] += dur * v[i]
-            dv_f1 += dur * sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-            dv_f2 += dur * sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5])
-            sx, sy, sz = v[0] + v[3], v[1] + v[4], v[2] + v[5]
-            dv_f12 += dur * sqrt(sx * sx + sy * sy + sz * sz)
-            dv_t += dur * sqrt(v[6] * v[6] + v[7] * v[7] + v[8] * v[8])
-        delay.release(t1)
+        n = len(times)
+        for k in range(n):
+            a = times[k]
+            if a >= s1:
+                break
+            b = times[k + 1] if k + 1 < n else s1
+            lo = a if a > s0 else s0
+            hi = b if b < s1 else s1
+            if hi > lo:
+                dur = hi - lo
+                v0, v1, v2, v3, v4, v5, v6, v7, v8 = values[k]
+                a0 += dur * v0
+                a1 += dur * v1
+                a2 += dur * v2
+                a3 += dur * v3
+                a4 += dur * v4
+                a5 += dur * v5
+                a6 += dur * v6
+                a7 += dur * v7
+                a8 += dur * v8
+                dv_f1 += dur * sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+                dv_f2 += dur * sqrt(v3 * v3 + v4 * v4 + v5 * v5)
+                sx, sy, sz = v0 + v3, v1 + v4, v2 + v5
+                dv_f12 += dur * sqrt(sx * sx + sy * sy + sz * sz)
+                dv_t += dur * sqrt(v6 * v6 + v7 * v7 + v8 * v8)
+        # DelayLine.release(t1)
+        drop = 0
+        while drop + 1 < n and times[drop + 1] <= s1:
+            drop += 1
+        if drop:
+            del times[:drop]
+            del values[:drop]
+        if horizon is None or t1 > horizon:
+            line._horizon = float(t1)
+
         inv_h = 1.0 / h
-        avg = [a * inv_h for a in acc]
-        inv_m = 1.0 / p.mass_kg
-        dv_torque = dv_t * inv_m / p.d_th_m
+        dv_torque = dv_t * inv_m / d_th
         self._dv_printed += (dv_f1 + dv_f2) * inv_m + dv_torque
         self._dv_combined += dv_f12 * inv_m + dv_torque
         self._t_next = t1
         self._n_steps += 1
-        out = StepOutput(
-            t=t, h=h, eps_r=err.eps_r, eps_r_dot=err.eps_r_dot, eps_theta=err.eps_theta,
-            eps_theta_dot=err.eps_theta_dot, pointing_angle=err.pointing_angle, eps_a=err.eps_a,
-            eps_a_dot_norm=norm(err.eps_a_dot_N), omega_c=err.omega_c,
-            F_mc1_cmd_N=f1, F_mc2_cmd_N=f2, T_mc1_cmd_C=tq,
-            F_mc1_N=(avg[0], avg[1], avg[2]), F_mc2_N=(avg[3], avg[4], avg[5]),
-            T_mc1_C=(avg[6], avg[7], avg[8]), chi=chi,
-            dv_printed=self._dv_printed, dv_combined=self._dv_combined)
+        out = _tuple_new(StepOutput, (
+            t, h, eps_r, eps_r_dot, eps_theta, eps_theta_dot, psi, eps_a,
+            sqrt(adx * adx + ady * ady + adz * adz), omega_c, f1, f2, tq,
+            (a0 * inv_h, a1 * inv_h, a2 * inv_h), (a3 * inv_h, a4 * inv_h, a5 * inv_h),
+            (a6 * inv_h, a7 * inv_h, a8 * inv_h), chi, self._dv_printed, self._dv_combined))
         self._last = out
         return out
 
