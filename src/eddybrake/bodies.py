@@ -266,9 +266,7 @@ class TargetModel:
         is formed once and every rotation is written out.  ``tests/test_bodies.py`` checks it
         against numpy, scipy and magpylib implementations of the same equations.
         """
-        rx, ry, rz = s[0], s[1], s[2]
-        qw, qx, qy, qz = s[6], s[7], s[8], s[9]
-        w0, w1, w2 = s[10], s[11], s[12]
+        rx, ry, rz, vnx, vny, vnz, qw, qx, qy, qz, w0, w1, w2 = s
         # dcm_NT (T -> N components) of the unit quaternion, as vec.quat_to_dcm
         xx, yy, zz = qx * qx, qy * qy, qz * qz
         xy, xz, yz = qx * qy, qx * qz, qy * qz
@@ -309,12 +307,12 @@ class TargetModel:
                 else:
                     c, axis = self._pose = self.coil_pose(tau)
                     self._pose_tau = tau
-                Bc, Lc = (self._coil_fn or self._make_coil_fn())(c, axis, (rx, ry, rz))
-                o = self.omega_CN_N
-                ox, oy, oz = nx - o[0], ny - o[1], nz - o[2]             # eq 17, in N
-                sx = oy * Bc[2] - oz * Bc[1]                              # Omega = w x B (eq 3)
-                sy = oz * Bc[0] - ox * Bc[2]
-                sz = ox * Bc[1] - oy * Bc[0]
+                (bcx, bcy, bcz), Lc = (self._coil_fn or self._make_coil_fn())(c, axis, (rx, ry, rz))
+                ocx, ocy, ocz = self.omega_CN_N
+                ox, oy, oz = nx - ocx, ny - ocy, nz - ocz                 # eq 17, in N
+                sx = oy * bcz - oz * bcy                                  # Omega = w x B (eq 3)
+                sy = oz * bcx - ox * bcz
+                sz = ox * bcy - oy * bcx
             if earth:
                 if self.igrf is None:
                     Be, Le = dipole_field_and_jacobian(self.m_earth_N, (rx, ry, rz))
@@ -328,10 +326,9 @@ class TargetModel:
                     if Le is None:
                         bd = self._BE_rate
                     else:                                 # steady dipole: dB/dt = Lambda v
-                        vx, vy, vz = s[3], s[4], s[5]
-                        bd = (Le[0][0] * vx + Le[0][1] * vy + Le[0][2] * vz,
-                              Le[1][0] * vx + Le[1][1] * vy + Le[1][2] * vz,
-                              Le[2][0] * vx + Le[2][1] * vy + Le[2][2] * vz)
+                        bd = (Le[0][0] * vnx + Le[0][1] * vny + Le[0][2] * vnz,
+                              Le[1][0] * vnx + Le[1][1] * vny + Le[1][2] * vnz,
+                              Le[2][0] * vnx + Le[2][1] * vny + Le[2][2] * vnz)
                     sx -= bd[0]; sy -= bd[1]; sz -= bd[2]  # noqa: E702
             # induced moment m = C M_eff C^T Omega (seed 000 eqs 3, 5), the tensor applied in T
             ux = a00 * sx + a10 * sy + a20 * sz
@@ -346,9 +343,9 @@ class TargetModel:
             mz = a20 * vx + a21 * vy + a22 * vz
             Tx = Ty = Tz = 0.0
             if coil:
-                Tcx = my * Bc[2] - mz * Bc[1]                             # eq 6: m x B
-                Tcy = mz * Bc[0] - mx * Bc[2]
-                Tcz = mx * Bc[1] - my * Bc[0]
+                Tcx = my * bcz - mz * bcy                                 # eq 6: m x B
+                Tcy = mz * bcx - mx * bcz
+                Tcz = mx * bcy - my * bcx
                 (l00, l01, l02), (l10, l11, l12), (l20, l21, l22) = Lc
                 Fcx = l00 * mx + l01 * my + l02 * mz                      # eq 7: Lambda m
                 Fcy = l10 * mx + l11 * my + l12 * mz
@@ -364,7 +361,7 @@ class TargetModel:
                 acc[3] -= w * (Tcx + ay_ * Fcz - az_ * Fcy)
                 acc[4] -= w * (Tcy + az_ * Fcx - ax_ * Fcz)
                 acc[5] -= w * (Tcz + ax_ * Fcy - ay_ * Fcx)
-                acc[6] += w * Bc[0]; acc[7] += w * Bc[1]; acc[8] += w * Bc[2]  # noqa: E702
+                acc[6] += w * bcx; acc[7] += w * bcy; acc[8] += w * bcz   # noqa: E702
                 acc[9] += w * (a00 * Tcx + a10 * Tcy + a20 * Tcz)
                 acc[10] += w * (a01 * Tcx + a11 * Tcy + a21 * Tcz)
                 acc[11] += w * (a02 * Tcx + a12 * Tcy + a22 * Tcz)
@@ -496,13 +493,25 @@ class ChaserModel:
         self.mu, self.internal_step_s = mu, internal_step_s
         self.conserve_invariants = bool(conserve_invariants)
         self.F_man_N = self.T_man_C = self.F_tc_N = self.T_tc_N = (0.0, 0.0, 0.0)
+        # constants of the hot path, computed once (same expressions as in loads before)
+        self._F_held_N = (0.0, 0.0, 0.0)       # F_man_N + F_tc_N of set_inputs
+        self._k_gravity = -mu * self.mass_kg   # -mu m_c, for mu > 0
+        self._lever = any(c != 0.0 for c in self.coil_offset_C)
+        self._substeps = (None, 1, 0.0)        # (h, substeps(h), h / substeps(h)) of the last step
+        try:                                   # N I pi a^2 of coil.loop_moment (its checks once)
+            _check_coil(coil_turns, coil_current_A, coil_radius_m)
+            self._k_moment = coil_turns * coil_current_A * math.pi * coil_radius_m * coil_radius_m
+        except ValueError:
+            self._k_moment = None              # coil_outputs raises loop_moment's error
 
     def set_inputs(self, F_man_N: Vec3, T_man_C: Vec3, F_tc_N: Vec3, T_tc_N: Vec3) -> None:
         """Maneuvers (force ECI, torque body axes) and the target's reactions (force through the
         coil centre, torque about it, ECI), held over the next step.  The reaction is moved to the
         chaser's COG with the body-fixed lever of the coil (seed 000 eq 9)."""
-        self.F_man_N, self.T_man_C = tuple(F_man_N), tuple(T_man_C)
-        self.F_tc_N, self.T_tc_N = tuple(F_tc_N), tuple(T_tc_N)
+        Fm, F_tc = tuple(F_man_N), tuple(F_tc_N)
+        self.F_man_N, self.T_man_C = Fm, tuple(T_man_C)
+        self.F_tc_N, self.T_tc_N = F_tc, tuple(T_tc_N)
+        self._F_held_N = (Fm[0] + F_tc[0], Fm[1] + F_tc[1], Fm[2] + F_tc[2])   # loads' sum, once
 
     def loads(self, t: float, s) -> tuple[Vec3, Vec3]:
         r"""Force (ECI) and torque (chaser axes) at an RK4 stage.
@@ -518,14 +527,11 @@ class ChaserModel:
         and the rotations are written out (``tests/test_bodies.py`` checks it against numpy and
         scipy).
         """
-        rx, ry, rz = s[0], s[1], s[2]
-        qw, qx, qy, qz = s[6], s[7], s[8], s[9]
-        m = self.mass_kg
-        F_tc, Fm, T_tc, Tm = self.F_tc_N, self.F_man_N, self.T_tc_N, self.T_man_C
-        fx, fy, fz = Fm[0] + F_tc[0], Fm[1] + F_tc[1], Fm[2] + F_tc[2]
+        rx, ry, rz, _, _, _, qw, qx, qy, qz, _, _, _ = s
+        fx, fy, fz = self._F_held_N                    # F_man + F_tc (set_inputs)
         if self.mu > 0.0:
             r2 = rx * rx + ry * ry + rz * rz
-            k = -self.mu * m / (r2 * math.sqrt(r2))
+            k = self._k_gravity / (r2 * math.sqrt(r2))   # -mu m_c / r^3
             fx += k * rx; fy += k * ry; fz += k * rz  # noqa: E702
         # dcm_NC (C -> N components) of the unit quaternion, as vec.quat_to_dcm
         xx, yy, zz = qx * qx, qy * qy, qz * qz
@@ -534,22 +540,26 @@ class ChaserModel:
         a00 = 1.0 - 2.0 * (yy + zz); a01 = 2.0 * (xy - wz_); a02 = 2.0 * (xz + wy_)  # noqa: E702
         a10 = 2.0 * (xy + wz_); a11 = 1.0 - 2.0 * (xx + zz); a12 = 2.0 * (yz - wx_)  # noqa: E702
         a20 = 2.0 * (xz - wy_); a21 = 2.0 * (yz + wx_); a22 = 1.0 - 2.0 * (xx + yy)  # noqa: E702
-        tx, ty, tz = T_tc[0], T_tc[1], T_tc[2]
-        o = self.coil_offset_C
-        if o[0] != 0.0 or o[1] != 0.0 or o[2] != 0.0:      # (coil centre - COG) x F_tc, in N
+        tx, ty, tz = self.T_tc_N
+        if self._lever:                                # (coil centre - COG) x F_tc, in N
+            o, F_tc = self.coil_offset_C, self.F_tc_N
             lx = a00 * o[0] + a01 * o[1] + a02 * o[2]
             ly = a10 * o[0] + a11 * o[1] + a12 * o[2]
             lz = a20 * o[0] + a21 * o[1] + a22 * o[2]
             tx += ly * F_tc[2] - lz * F_tc[1]
             ty += lz * F_tc[0] - lx * F_tc[2]
             tz += lx * F_tc[1] - ly * F_tc[0]
-        return (fx, fy, fz), (a00 * tx + a10 * ty + a20 * tz + Tm[0],    # R^T T_N + T_man
-                              a01 * tx + a11 * ty + a21 * tz + Tm[1],
-                              a02 * tx + a12 * ty + a22 * tz + Tm[2])
+        mx, my, mz = self.T_man_C
+        return (fx, fy, fz), (a00 * tx + a10 * ty + a20 * tz + mx,       # R^T T_N + T_man
+                              a01 * tx + a11 * ty + a21 * tz + my,
+                              a02 * tx + a12 * ty + a22 * tz + mz)
 
     def step(self, t: float, h: float) -> None:
-        n = substeps(h, self.internal_step_s)
-        dt = h / n
+        h_, n, dt = self._substeps
+        if h != h_:
+            n = substeps(h, self.internal_step_s)
+            dt = h / n
+            self._substeps = (h, n, dt)
         s = self.state
         for k in range(n):
             s = rigid_body.rk4_step(s, t + k * dt, dt, self.mass_kg, self.inertia_C,
@@ -593,8 +603,14 @@ class ChaserModel:
                 a20 * n[0] + a21 * n[1] + a22 * n[2])
         centre = (s[0] + lx, s[1] + ly, s[2] + lz)
         velocity = (s[3] + wy * lz - wz * ly, s[4] + wz * lx - wx * lz, s[5] + wx * ly - wy * lx)
-        moment = loop_moment(self.coil_turns, self.coil_current_A, self.coil_radius_m, axis)
-        return centre, velocity, axis, (wx, wy, wz), moment
+        ax, ay, az = axis                       # loop_moment(N, I, a, axis), N I pi a^2 held
+        nn = ax * ax + ay * ay + az * az
+        k = self._k_moment
+        if k is None or not (nn > 0.0 and math.isfinite(nn)):
+            return centre, velocity, axis, (wx, wy, wz), loop_moment(
+                self.coil_turns, self.coil_current_A, self.coil_radius_m, axis)
+        k = k / math.sqrt(nn)
+        return centre, velocity, axis, (wx, wy, wz), (k * ax, k * ay, k * az)
 
 
 def osculating_aei(r_N: Vec3, v_N: Vec3, mu: float) -> tuple[float, float, float]:
