@@ -177,7 +177,7 @@ class TargetModel:
         self._calls = 0
         self._t0 = 0.0
         self._g = self._gdot = (0.0, 0.0, 0.0)
-        self._acc = [0.0] * 12
+        self._acc = (0.0,) * 12
         # caches of the hot path (bit-identical: the same values, computed once)
         self._coil_fn = None           # coil field + Jacobian of (N I, a): made on first use
         self._pose_tau = None          # coil_pose(tau) of the last stage time (stages 2, 3 share it)
@@ -215,22 +215,24 @@ class TargetModel:
 
     def coil_pose(self, tau: float) -> tuple[Vec3, Vec3]:
         """Coil centre [m] and axis (ECI) ``tau`` seconds after the start of the step."""
-        c, v, g, j = self.coil_centre_N, self.coil_velocity_N, self._g, self._gdot
+        (cx, cy, cz), (vx, vy, vz) = self.coil_centre_N, self.coil_velocity_N
+        (gx, gy, gz), (jx, jy, jz) = self._g, self._gdot
         a2, a3 = 0.5 * tau * tau, tau * tau * tau / 6.0
-        centre = (c[0] + v[0] * tau + g[0] * a2 + j[0] * a3,
-                  c[1] + v[1] * tau + g[1] * a2 + j[1] * a3,
-                  c[2] + v[2] * tau + g[2] * a2 + j[2] * a3)
-        o, n = self.omega_CN_N, self.coil_axis_N
-        wx, wy, wz = o[0] * tau, o[1] * tau, o[2] * tau
+        centre = (cx + vx * tau + gx * a2 + jx * a3,
+                  cy + vy * tau + gy * a2 + jy * a3,
+                  cz + vz * tau + gz * a2 + jz * a3)
+        (ox, oy, oz), n = self.omega_CN_N, self.coil_axis_N
+        wx, wy, wz = ox * tau, oy * tau, oz * tau
         angle2 = wx * wx + wy * wy + wz * wz
         if angle2 == 0.0:
             return centre, n
         # Rodrigues: rotate n by the angle |w tau| about w
         angle = math.sqrt(angle2)
         sa, ca = math.sin(angle) / angle, (1.0 - math.cos(angle)) / angle2
-        cx, cy, cz = wy * n[2] - wz * n[1], wz * n[0] - wx * n[2], wx * n[1] - wy * n[0]
+        nx, ny, nz = n
+        cx, cy, cz = wy * nz - wz * ny, wz * nx - wx * nz, wx * ny - wy * nx
         dx, dy, dz = wy * cz - wz * cy, wz * cx - wx * cz, wx * cy - wy * cx
-        return centre, (n[0] + sa * cx + ca * dx, n[1] + sa * cy + ca * dy, n[2] + sa * cz + ca * dz)
+        return centre, (nx + sa * cx + ca * dx, ny + sa * cy + ca * dy, nz + sa * cz + ca * dz)
 
     def coil_field_at(self, r_N: Vec3, centre_N: Vec3, axis_N: Vec3) -> tuple[Vec3, Mat3]:
         """Coil field [T] and its Jacobian [T/m] at ``r_N`` for a coil at ``centre_N``, ``axis_N``."""
@@ -355,16 +357,17 @@ class TargetModel:
                 # reaction on the coil about its centre (eqs 8-9, arm from the coil centre),
                 # accumulated with the RK4 weights, with the field and torque for the outputs
                 ax_, ay_, az_ = rx - c[0], ry - c[1], rz - c[2]
+                # (the 12 sums as one tuple: unpacked and rebuilt, cheaper than 12 list updates)
                 w = _W[self._calls & 3]
-                acc = self._acc
-                acc[0] -= w * Fcx; acc[1] -= w * Fcy; acc[2] -= w * Fcz   # noqa: E702
-                acc[3] -= w * (Tcx + ay_ * Fcz - az_ * Fcy)
-                acc[4] -= w * (Tcy + az_ * Fcx - ax_ * Fcz)
-                acc[5] -= w * (Tcz + ax_ * Fcy - ay_ * Fcx)
-                acc[6] += w * bcx; acc[7] += w * bcy; acc[8] += w * bcz   # noqa: E702
-                acc[9] += w * (a00 * Tcx + a10 * Tcy + a20 * Tcz)
-                acc[10] += w * (a01 * Tcx + a11 * Tcy + a21 * Tcz)
-                acc[11] += w * (a02 * Tcx + a12 * Tcy + a22 * Tcz)
+                p0, p1, p2, p3, p4, p5, p6, p7, p8, p9, p10, p11 = self._acc
+                self._acc = (p0 - w * Fcx, p1 - w * Fcy, p2 - w * Fcz,
+                             p3 - w * (Tcx + ay_ * Fcz - az_ * Fcy),
+                             p4 - w * (Tcy + az_ * Fcx - ax_ * Fcz),
+                             p5 - w * (Tcz + ax_ * Fcy - ay_ * Fcx),
+                             p6 + w * bcx, p7 + w * bcy, p8 + w * bcz,
+                             p9 + w * (a00 * Tcx + a10 * Tcy + a20 * Tcz),
+                             p10 + w * (a01 * Tcx + a11 * Tcy + a21 * Tcz),
+                             p11 + w * (a02 * Tcx + a12 * Tcy + a22 * Tcz))
             if earth:
                 Tx += my * Be[2] - mz * Be[1]                             # seed 001 eq 50
                 Ty += mz * Be[0] - mx * Be[2]
@@ -423,7 +426,7 @@ class TargetModel:
             n = substeps(h, self.internal_step_s)
             dt = h / n
             self._substeps = (h, n, dt)
-        self._acc = [0.0] * 12
+        self._acc = (0.0,) * 12
         self._calls = 0
         self._t0 = t
         s = self.state
