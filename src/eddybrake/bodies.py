@@ -354,6 +354,9 @@ class TargetModel:
                 Fcz = l20 * mx + l21 * my + l22 * mz
                 fx += Fcx; fy += Fcy; fz += Fcz                           # noqa: E702
                 Tx, Ty, Tz = Tcx, Tcy, Tcz
+                ttx = a00 * Tcx + a10 * Tcy + a20 * Tcz                   # in T axes
+                tty = a01 * Tcx + a11 * Tcy + a21 * Tcz
+                ttz = a02 * Tcx + a12 * Tcy + a22 * Tcz
                 # reaction on the coil about its centre (eqs 8-9, arm from the coil centre),
                 # accumulated with the RK4 weights, with the field and torque for the outputs
                 ax_, ay_, az_ = rx - c[0], ry - c[1], rz - c[2]
@@ -365,9 +368,7 @@ class TargetModel:
                              p4 - w * (Tcy + az_ * Fcx - ax_ * Fcz),
                              p5 - w * (Tcz + ax_ * Fcy - ay_ * Fcx),
                              p6 + w * bcx, p7 + w * bcy, p8 + w * bcz,
-                             p9 + w * (a00 * Tcx + a10 * Tcy + a20 * Tcz),
-                             p10 + w * (a01 * Tcx + a11 * Tcy + a21 * Tcz),
-                             p11 + w * (a02 * Tcx + a12 * Tcy + a22 * Tcz))
+                             p9 + w * ttx, p10 + w * tty, p11 + w * ttz)
             if earth:
                 Tx += my * Be[2] - mz * Be[1]                             # seed 001 eq 50
                 Ty += mz * Be[0] - mx * Be[2]
@@ -377,9 +378,11 @@ class TargetModel:
                     fx += l00 * mx + l01 * my + l02 * mz
                     fy += l10 * mx + l11 * my + l12 * mz
                     fz += l20 * mx + l21 * my + l22 * mz
-            tx += a00 * Tx + a10 * Ty + a20 * Tz                          # torque to T axes
-            ty += a01 * Tx + a11 * Ty + a21 * Tz
-            tz += a02 * Tx + a12 * Ty + a22 * Tz
+                tx += a00 * Tx + a10 * Ty + a20 * Tz                      # torque to T axes
+                ty += a01 * Tx + a11 * Ty + a21 * Tz
+                tz += a02 * Tx + a12 * Ty + a22 * Tz
+            else:                               # the coil's torque alone: in T axes above
+                tx += ttx; ty += tty; tz += ttz                           # noqa: E702
         self._calls += 1
         return (fx, fy, fz), (tx, ty, tz)
 
