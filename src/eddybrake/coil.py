@@ -175,6 +175,7 @@ def _kernel_all(r: float, omr: float, z: float) -> tuple[float, float, float, fl
     u = f * (su + cu * em)
     v = f * (sv + cv * em)
     w = -omr * opr                     # r^2 - 1, accurate near the wire
+    ww = w * w
     ia2 = 1.0 / a2
     ib2 = 1.0 / b2
     ib3 = ib2 / be
@@ -191,17 +192,17 @@ def _kernel_all(r: float, omr: float, z: float) -> tuple[float, float, float, fl
     ia4b5 = ia2 * ia2 * ib5
     ia3b5 = ia2 * ial * ib5
     # dB_rho/dz = dB_z/dr
-    e_ = -2.0 * (w * w + t * (w + 2.0))
+    e_ = -2.0 * (ww + t * (w + 2.0))
     o_ = 12.0 * r * t
     p_ = e_ - o_
     q_ = e_ + o_
     if p_ * q_ <= 0.0:
         s_ = al * p_ - be * q_
     else:
-        g1 = -w * w * w * w + t * (w * w * (4.0 * w + 8.0)
-                                   + t * ((11.0 * w - 16.0) * w - 16.0 + t * (6.0 * w + 12.0)))
+        g1 = -w * w * w * w + t * (ww * (4.0 * w + 8.0)
+                                + t * ((11.0 * w - 16.0) * w - 16.0 + t * (6.0 * w + 12.0)))
         s_ = 16.0 * r * g1 / (al * p_ + be * q_)
-    d = (4.0 * r * (w * w - t * (2.0 * w + 4.0 + 3.0 * t))) * ia4b5 * u + s_ * ia3b5 * v
+    d = (4.0 * r * (ww - t * (2.0 * w + 4.0 + 3.0 * t))) * ia4b5 * u + s_ * ia3b5 * v
     # dB_z/dz
     e_ = 6.0 * z * (w - t)
     o_ = -2.0 * r * z * (w + t)
@@ -211,7 +212,7 @@ def _kernel_all(r: float, omr: float, z: float) -> tuple[float, float, float, fl
         s_ = al * p_ - be * q_
     else:
         g2 = t * (t * (t * (3.0 * t + 2.0 * w - 4.0) + (16.0 - 5.0 * w) * w)
-                  - w * w * (4.0 * w + 16.0))
+                  - ww * (4.0 * w + 16.0))
         s_ = 16.0 * r * g2 / (al * p_ + be * q_)
     bzz = (z * (w * (10.0 * w + 16.0) + t * (4.0 * w - 8.0 - 6.0 * t))) * ia4b5 * u + s_ * ia3b5 * v
     return q, bz, d, bzz, r * q
