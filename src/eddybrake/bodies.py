@@ -182,7 +182,7 @@ class TargetModel:
         self._coil_fn = None           # coil field + Jacobian of (N I, a): made on first use
         self._pose_tau = None          # coil_pose(tau) of the last stage time (stages 2, 3 share it)
         self._pose = None
-        self._substeps = (None, 1, 0.0)   # (h, substeps(h), h / substeps(h)) of the last step
+        self._substeps = (None, None, 1, 0.0)   # (h, internal_step_s, substeps, h/substeps), last step
 
     def set_coil(self, centre_N: Vec3, velocity_N: Vec3, axis_N: Vec3, ampere_turns_A: float,
                  radius_m: float, omega_CN_N: Vec3) -> None:
@@ -424,11 +424,11 @@ class TargetModel:
         centre) and the diagnostics ``B_coil_N``, ``F_eddy_N`` (= -F_tc_avg_N), ``T_eddy_T`` hold
         their averages over the step, with the RK4 weights (see the module docstring).
         """
-        h_, n, dt = self._substeps
-        if h != h_:
+        h_, hi, n, dt = self._substeps
+        if h != h_ or hi != self.internal_step_s:
             n = substeps(h, self.internal_step_s)
             dt = h / n
-            self._substeps = (h, n, dt)
+            self._substeps = (h, self.internal_step_s, n, dt)
         self._acc = (0.0,) * 12
         self._calls = 0
         self._t0 = t
@@ -503,7 +503,7 @@ class ChaserModel:
         self._F_held_N = (0.0, 0.0, 0.0)       # F_man_N + F_tc_N of set_inputs
         self._k_gravity = -mu * self.mass_kg   # -mu m_c, for mu > 0
         self._lever = any(c != 0.0 for c in self.coil_offset_C)
-        self._substeps = (None, 1, 0.0)        # (h, substeps(h), h / substeps(h)) of the last step
+        self._substeps = (None, None, 1, 0.0)  # (h, internal_step_s, substeps, h/substeps), last step
         try:                                   # N I pi a^2 of coil.loop_moment (its checks once)
             _check_coil(coil_turns, coil_current_A, coil_radius_m)
             self._k_moment = coil_turns * coil_current_A * math.pi * coil_radius_m * coil_radius_m
@@ -561,11 +561,11 @@ class ChaserModel:
                               a02 * tx + a12 * ty + a22 * tz + mz)
 
     def step(self, t: float, h: float) -> None:
-        h_, n, dt = self._substeps
-        if h != h_:
+        h_, hi, n, dt = self._substeps
+        if h != h_ or hi != self.internal_step_s:
             n = substeps(h, self.internal_step_s)
             dt = h / n
-            self._substeps = (h, n, dt)
+            self._substeps = (h, self.internal_step_s, n, dt)
         s = self.state
         for k in range(n):
             s = rigid_body.rk4_step(s, t + k * dt, dt, self.mass_kg, self.inertia_C,

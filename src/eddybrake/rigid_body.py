@@ -402,8 +402,12 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     gy = ty - x12 * lx + x10 * lz
     gz = tz - x10 * ly + x11 * lx
     l0x, l0y, l0z = lx, ly, lz               # I w(t), for H_N(t) and K(t) of the projection
-    if conserve:  # torque impulse in N (vec.quat_rotate inlined) and work, RK4 weights
-        _ux = 2.0 * (x8 * tz - x9 * ty); _uy = 2.0 * (x9 * tx - x7 * tz); _uz = 2.0 * (x7 * ty - x8 * tx)  # noqa: E702
+    # conserve: torque impulse in N (vec.quat_rotate written out) and work with the RK4 weights
+    # 1, 2, 2, 1 (weight 1 adds the term as it is: 1.0 * x == x exactly)
+    if conserve:
+        _ux = 2.0 * (x8 * tz - x9 * ty)
+        _uy = 2.0 * (x9 * tx - x7 * tz)
+        _uz = 2.0 * (x7 * ty - x8 * tx)
         imp_x += tx + x6 * _ux + x8 * _uz - x9 * _uy
         imp_y += ty + x6 * _uy + x9 * _ux - x7 * _uz
         imp_z += tz + x6 * _uz + x7 * _uy - x8 * _ux
@@ -432,8 +436,10 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     gx = tx - y11 * lz + y12 * ly
     gy = ty - y12 * lx + y10 * lz
     gz = tz - y10 * ly + y11 * lx
-    if conserve:  # torque impulse in N (vec.quat_rotate inlined) and work, RK4 weights
-        _ux = 2.0 * (y8 * tz - y9 * ty); _uy = 2.0 * (y9 * tx - y7 * tz); _uz = 2.0 * (y7 * ty - y8 * tx)  # noqa: E702
+    if conserve:
+        _ux = 2.0 * (y8 * tz - y9 * ty)
+        _uy = 2.0 * (y9 * tx - y7 * tz)
+        _uz = 2.0 * (y7 * ty - y8 * tx)
         imp_x += 2.0 * (tx + y6 * _ux + y8 * _uz - y9 * _uy)
         imp_y += 2.0 * (ty + y6 * _uy + y9 * _ux - y7 * _uz)
         imp_z += 2.0 * (tz + y6 * _uz + y7 * _uy - y8 * _ux)
@@ -462,8 +468,10 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     gx = tx - y11 * lz + y12 * ly
     gy = ty - y12 * lx + y10 * lz
     gz = tz - y10 * ly + y11 * lx
-    if conserve:  # torque impulse in N (vec.quat_rotate inlined) and work, RK4 weights
-        _ux = 2.0 * (y8 * tz - y9 * ty); _uy = 2.0 * (y9 * tx - y7 * tz); _uz = 2.0 * (y7 * ty - y8 * tx)  # noqa: E702
+    if conserve:
+        _ux = 2.0 * (y8 * tz - y9 * ty)
+        _uy = 2.0 * (y9 * tx - y7 * tz)
+        _uz = 2.0 * (y7 * ty - y8 * tx)
         imp_x += 2.0 * (tx + y6 * _ux + y8 * _uz - y9 * _uy)
         imp_y += 2.0 * (ty + y6 * _uy + y9 * _ux - y7 * _uz)
         imp_z += 2.0 * (tz + y6 * _uz + y7 * _uy - y8 * _ux)
@@ -492,8 +500,10 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     gx = tx - y11 * lz + y12 * ly
     gy = ty - y12 * lx + y10 * lz
     gz = tz - y10 * ly + y11 * lx
-    if conserve:  # torque impulse in N (vec.quat_rotate inlined) and work, RK4 weights
-        _ux = 2.0 * (y8 * tz - y9 * ty); _uy = 2.0 * (y9 * tx - y7 * tz); _uz = 2.0 * (y7 * ty - y8 * tx)  # noqa: E702
+    if conserve:
+        _ux = 2.0 * (y8 * tz - y9 * ty)
+        _uy = 2.0 * (y9 * tx - y7 * tz)
+        _uz = 2.0 * (y7 * ty - y8 * tx)
         imp_x += tx + y6 * _ux + y8 * _uz - y9 * _uy
         imp_y += ty + y6 * _uy + y9 * _ux - y7 * _uz
         imp_z += tz + y6 * _uz + y7 * _uy - y8 * _ux
@@ -532,7 +542,9 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     if not conserve:
         return (y0, y1, y2, y3, y4, y5, y6 * n, y7 * n, y8 * n, y9 * n, y10, y11, y12)
     # H_N(t) = R(q(t)) I w(t) (vec.quat_rotate inlined) plus the torque impulse; K(t) plus the work
-    _ux = 2.0 * (x8 * l0z - x9 * l0y); _uy = 2.0 * (x9 * l0x - x7 * l0z); _uz = 2.0 * (x7 * l0y - x8 * l0x)  # noqa: E702
+    _ux = 2.0 * (x8 * l0z - x9 * l0y)
+    _uy = 2.0 * (x9 * l0x - x7 * l0z)
+    _uz = 2.0 * (x7 * l0y - x8 * l0x)
     return (y0, y1, y2, y3, y4, y5) + _project(
         y6 * n, y7 * n, y8 * n, y9 * n,
         l0x + x6 * _ux + x8 * _uz - x9 * _uy + h6 * imp_x,
