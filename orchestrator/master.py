@@ -316,6 +316,11 @@ class Master:
             sl.plan_step = plan[:sl.n_in_step]
             sl.conversions_step = [cv for cv in sl.conversions if cv[0] < sl.n_in_step]
         self._out_lists = [[0.0] * sl.n_out for sl in self.slaves.values()]
+        # the per-step work of a Gauss-Seidel step, per slave in step order, as one tuple: the
+        # hot loop of do_step reads it instead of calling _write / _read (same operations)
+        self._gs_plan = [(name, sl, sl.index, sl.plan_step, sl.conversions_step, sl.n_in_step,
+                          sl.in_buf, sl.in_vr, sl.c_in_step, sl.n_out_step, sl.out_vr, sl.c_out_step,
+                          sl.out_buf) for name, sl in ((n, self.slaves[n]) for n in self.order)]
 
     def apply_parameters(self) -> None:
         for name, comp in self.structure.components.items():
@@ -409,11 +414,34 @@ class Master:
         t1 = self.start_time + (self.steps + 1) * h  # no drift from repeated addition
         ct, ch, true = ctypes.c_double(t), ctypes.c_double(h), _FMI2_TRUE
         if self.algorithm == "gauss-seidel":
-            for name in self.order:
-                self._write(name, "fmi2SetReal")
-                sl = self.slaves[name]
-                sl.check(sl._do(sl._comp, ct, ch, true), "fmi2DoStep", t)
-                self._read(name, "fmi2GetReal", t1)   # outputs read here belong to t + h
+            # _write, fmi2DoStep, _read per slave, written out (hot path: ~2 us less per step)
+            lists, check_finite = self._out_lists, self.check_finite
+            for (name, sl, index, plan, conversions, n_in, in_buf, in_vr, c_in, n_out, out_vr,
+                 c_out, out_buf) in self._gs_plan:
+                comp = sl._comp
+                if n_in:
+                    values = [lists[j][i] for j, i in plan]
+                    for di, k, o in conversions:
+                        values[di] = k * values[di] + o
+                    in_buf[:n_in] = values
+                    status = sl._set(comp, in_vr, c_in, in_buf)
+                    if status > 1:
+                        raise FMUError(name, "fmi2SetReal", t, status, sl.detail())
+                status = sl._do(comp, ct, ch, true)
+                if status > 1:
+                    raise FMUError(name, "fmi2DoStep", t, status, sl.detail())
+                if n_out:                            # outputs read here belong to t + h
+                    status = sl._get(comp, out_vr, c_out, out_buf)
+                    if status > 1:
+                        raise FMUError(name, "fmi2GetReal", t1, status, sl.detail())
+                    values = out_buf[:]
+                    if check_finite:
+                        total = sum(values)          # NaN or inf anywhere: a non-finite sum
+                        if total - total != 0.0:
+                            for i, v in enumerate(values):
+                                if not math.isfinite(v):
+                                    raise NonFiniteOutput(name, sl.outputs[i], t1, v)
+                    lists[index] = values
         else:
             for name in self.order:
                 self._write(name, "fmi2SetReal")
