@@ -122,6 +122,9 @@ class TargetModel:
         rate for the IGRF.  Off by default: seed 001 eq 50 has only ω×B.
     internal_step_s :
         Largest RK4 sub-step [s].
+
+    The coil inputs change through :meth:`set_coil` only (it resets the caches of the hot path:
+    the coil field function of (N I, a) and the coil pose of the last stage time).
     """
 
     def __init__(self, mass_kg: float, inertia_T: Mat3, tensor_T: Mat3, mu_eff: float,
@@ -472,6 +475,9 @@ class ChaserModel:
         where that is 0.4 % of the eddy decay, but the controlled chaser turns at about the
         orbital rate (1e-3 rad/s), where it is ~1e-20 per step, below round-off, and the
         projection would only cost time (~6 us of the chaser's ~19 us step).
+
+    The parameters are read at construction (the hot path keeps constants derived from them);
+    the inputs change through :meth:`set_inputs` only.
     """
 
     def __init__(self, mass_kg: float, inertia_C: Mat3, state0, coil_offset_C: Vec3 = (0.0, 0.0, 0.0),
