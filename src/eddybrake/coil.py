@@ -3,7 +3,8 @@
 Pure CPython (``math`` only), plain floats and tuples: this runs inside the FMUs at every step.
 
 Exact loop
-    :func:`loop_field`, :func:`loop_field_and_jacobian` (the hot path), :func:`loop_field_cyl`,
+    :func:`loop_field`, :func:`loop_field_and_jacobian` (the hot path; one coil's constants
+    held by :func:`loop_field_and_jacobian_fn`), :func:`loop_field_cyl`,
     :func:`loop_field_cyl_derivatives`: the field of an N-turn filamentary circular loop from the
     complete elliptic integrals (Simpson et al. 2001), written so that no cancellation occurs near
     the axis, in the far field or near the wire (Ortner et al. 2023), and evaluated with one
