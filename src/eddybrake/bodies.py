@@ -474,7 +474,7 @@ class ChaserModel:
         (nu h)^6/72 per step (nu: body-frame nutation rate); the target tumbles at up to 10 deg/s,
         where that is 0.4 % of the eddy decay, but the controlled chaser turns at about the
         orbital rate (1e-3 rad/s), where it is ~1e-20 per step, below round-off, and the
-        projection would only cost time (~6 us of the chaser's ~19 us step).
+        projection would only cost time (~3.5 us of the chaser's ~11 us step with it).
 
     The parameters are read at construction (the hot path keeps constants derived from them);
     the inputs change through :meth:`set_inputs` only.
