@@ -723,3 +723,29 @@ def test_build_cli_builds_scripts_and_rejects_unknown_names(tmp_path):
     assert "0 problems" in ok.stdout and (tmp_path / "ExampleGain.fmu").is_file()
     bad = subprocess.run(cli + ["nonsense"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "unknown FMU name" in bad.stderr
+
+
+def test_build_after_an_fmu_was_loaded_in_this_process(project_fmus, tmp_path):
+    """A process that ran one of our FMUs before importing pythonfmu holds the FMU's copy of
+    pythonfmu (no binaries) in sys.modules; building then happens in a child process and the
+    FMU is complete and runs (it used to come out without binaries)."""
+    code = f"""
+import sys, zipfile
+sys.path[:0] = [{str(REPO)!r}, {str(REPO / 'src')!r}]
+from fmpy import simulate_fmu
+simulate_fmu({str(project_fmus['chaser'])!r}, stop_time=2.0, step_size=1.0)   # loads the FMU's copy
+import pythonfmu
+assert 'resources' in pythonfmu.__file__, pythonfmu.__file__
+from tools.fmu_build import build_fmu
+built = build_fmu({str(REPO / 'src' / 'target_fmu' / 'target_body.py')!r}, {str(tmp_path)!r})
+names = zipfile.ZipFile(built).namelist()
+assert 'binaries/linux64/TargetBody.so' in names and 'binaries/linux64/pythonfmu-export.so' in names, names
+print(built)
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    built = done.stdout.strip().splitlines()[-1]
+    # run it here: the FMUs of one process share the first copy of eddybrake imported (here the
+    # repository's src/); the child's was the chaser FMU's, deleted by simulate_fmu (docs/fmu_build.md)
+    res = simulate_fmu(built, stop_time=2.0, step_size=1.0, output=["omega_norm_deg_s"])
+    assert res["omega_norm_deg_s"][-1] > 0.0

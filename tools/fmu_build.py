@@ -264,6 +264,31 @@ host's interpreter, or loads libpython when the host is not Python) and its stan
 
 
 # ---------------------------------------------------------------------------- build
+def _installed_pythonfmu_in_use() -> bool:
+    """The imported ``pythonfmu`` is the installed package (it has the binaries the builder packs),
+    not the copy an FMU loaded into this process ships in its ``resources/``."""
+    import pythonfmu
+    return (Path(pythonfmu.__file__).parent / "resources" / "binaries").is_dir()
+
+
+def _build_in_child(script, out_dir, packages, extra_files, default_experiment, shim, validate) -> Path:
+    """:func:`build_fmu` in a fresh Python process (same arguments); its errors as FmuBuildError."""
+    import json
+    args = {"script": str(script), "out_dir": str(out_dir), "packages": [str(p) for p in packages],
+            "extra_files": [str(p) for p in extra_files], "default_experiment": default_experiment,
+            "shim": shim, "validate": validate}
+    code = ("import json, sys; sys.path[:0] = [sys.argv[2], sys.argv[3]]\n"
+            "from tools.fmu_build import build_fmu, FmuBuildError\n"
+            "try:\n    print(build_fmu(**json.loads(sys.argv[1])))\n"
+            "except FmuBuildError as exc:\n    print(exc, file=sys.stderr); sys.exit(3)\n")
+    done = subprocess.run([sys.executable, "-c", code, json.dumps(args), str(REPO), str(SRC)],
+                          capture_output=True, text=True, cwd=str(REPO))
+    if done.returncode != 0:
+        raise FmuBuildError(done.stderr.strip() or f"building {script} in a child process failed "
+                            f"(exit {done.returncode})")
+    return Path(done.stdout.strip().splitlines()[-1])
+
+
 def build_fmu(script: Path | str, out_dir: Path | str = REPO / "fmus",
               packages: Sequence[Path | str] = DEFAULT_PACKAGES,
               extra_files: Iterable[Path | str] = (),
@@ -296,6 +321,10 @@ def build_fmu(script: Path | str, out_dir: Path | str = REPO / "fmus",
     Path
         The FMU file.
     """
+    if not _installed_pythonfmu_in_use():
+        # this process has loaded one of our FMUs: its `pythonfmu` is the FMU's copy (no
+        # binaries), and its fmu_common / eddybrake may be too; build in a clean process instead
+        return _build_in_child(script, out_dir, packages, extra_files, default_experiment, shim, validate)
     from pythonfmu.builder import FmuBuilder
 
     script = Path(script).resolve()
