@@ -298,3 +298,29 @@ def test_two_instances_of_each_fmu_are_independent(fmus, ariane4_run):
     assert b.history == alone_b.history
     assert a.history[-1]["target.omega_TN_T.x"] != b.history[-1]["target.omega_TN_T.x"]
     assert a.history[-1]["controller.dv_sum_m_s"] != b.history[-1]["controller.dv_sum_m_s"]
+
+
+def test_fmus_one_after_the_other_in_one_process_with_simulate_fmu(project_fmus):
+    """fmpy.simulate_fmu deletes each FMU's extraction after its run, while the process keeps the
+    first FMU's eddybrake / fmu_common: the next FMU must still find the modules that were not
+    imported yet (it used to fail with "Failed to instantiate model"), and give the results of a
+    process of its own."""
+    import subprocess
+    import sys
+    code = """
+import sys
+from fmpy import simulate_fmu
+out = []
+for path in sys.argv[1:]:
+    res = simulate_fmu(path, stop_time=3.0, step_size=1.0)
+    out.append(repr([tuple(float(x) for x in row) for row in res]))
+print("\\n".join(out))
+"""
+    order = [str(project_fmus[n]) for n in ("chaser", "target", "controller")]
+    together = subprocess.run([sys.executable, "-c", code, *order], capture_output=True, text=True,
+                              timeout=300)
+    assert together.returncode == 0, together.stderr[-3000:]
+    alone = [subprocess.run([sys.executable, "-c", code, p], capture_output=True, text=True,
+                            timeout=300) for p in order]
+    assert all(a.returncode == 0 for a in alone), [a.stderr[-2000:] for a in alone]
+    assert together.stdout.splitlines() == [a.stdout.strip() for a in alone]
