@@ -268,6 +268,7 @@ typedef struct {
     void (*ErrFetch)(PyObject **, PyObject **, PyObject **);
     PyObject *(*ObjectStr)(PyObject *);
     const char *(*UnicodeAsUTF8)(PyObject *);
+    int (*IsInitialized)(void);
 } PyApi;
 
 static PyApi py;
@@ -293,6 +294,7 @@ static int resolve_python_api(void)
     PYSYM(CallableCheck, "PyCallable_Check"); PYSYM(IncRef, "Py_IncRef"); PYSYM(DecRef, "Py_DecRef");
     PYSYM(ErrOccurred, "PyErr_Occurred"); PYSYM(ErrClear, "PyErr_Clear"); PYSYM(ErrFetch, "PyErr_Fetch");
     PYSYM(ObjectStr, "PyObject_Str"); PYSYM(UnicodeAsUTF8, "PyUnicode_AsUTF8");
+    PYSYM(IsInitialized, "Py_IsInitialized");
     return 1;
 }
 
@@ -320,6 +322,7 @@ static void fast_free(Shim *s)
     struct Fast *f = s->fast;
     if (f == NULL) return;
     s->fast = NULL;
+    if (!py.IsInitialized()) return; /* freed after the interpreter's end: leave the objects */
     int gil = py.GILState_Ensure();
     py.DecRef(f->do_step); py.DecRef(f->log_queue); py.DecRef(f->getter_for); py.DecRef(f->setter_for);
     for (int i = 0; i < f->n_get; i++) { if (f->get[i].fn) py.DecRef(f->get[i].fn); free(f->get[i].vrs); }
