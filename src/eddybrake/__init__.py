@@ -2,18 +2,24 @@
 
 Shipped inside every FMU (``resources/eddybrake/``) and run on a bare CPython."""
 
-class _PackagePath(list):
-    """This package's ``__path__``: its own folder, then the folder of the same name in every
-    other ``sys.path`` entry (searched only when a module of the package is imported for the
-    first time).
 
-    All pythonfmu FMUs of a process share the first copy of this package imported, from the
+class PackagePath(list):
+    """A package's ``__path__`` (``__path__ = PackagePath(__name__, __path__)``): its own folders,
+    then the folder of the same name in every other ``sys.path`` entry (searched only when a
+    module of the package is imported for the first time).  Used by ``eddybrake`` and
+    ``fmu_common``.
+
+    All pythonfmu FMUs of a process share the first copy of these packages imported, from the
     first FMU's ``resources/`` folder; a host may delete that folder while the process goes on
     (``fmpy.simulate_fmu`` removes its extraction after the run).  A module of the package that
     no FMU had imported yet would then not be found and the next FMU would fail to
     instantiate; with this path it is taken from the next copy on ``sys.path`` (every FMU puts
     its ``resources/`` there), the same code of the same build.
     """
+
+    def __init__(self, name: str, folders):
+        super().__init__(folders)
+        self.name = name
 
     def __iter__(self):
         import os
@@ -24,12 +30,11 @@ class _PackagePath(list):
                 seen.add(os.path.realpath(folder))
                 yield folder
         for entry in list(sys.path):
-            folder = os.path.join(entry or ".", _NAME)
+            folder = os.path.join(entry or ".", self.name)
             real = os.path.realpath(folder)
             if real not in seen and os.path.isfile(os.path.join(folder, "__init__.py")):
                 seen.add(real)
                 yield folder
 
 
-_NAME = __name__
-__path__ = _PackagePath(__path__)  # noqa: F821 (set by the import system)
+__path__ = PackagePath(__name__, __path__)  # noqa: F821 (set by the import system)

@@ -3,37 +3,9 @@
 See :mod:`fmu_common.slave` and ``docs/fmu_build.md``.
 """
 
-class _PackagePath(list):
-    """This package's ``__path__``: its own folder, then the folder of the same name in every
-    other ``sys.path`` entry (searched only when a module of the package is imported for the
-    first time).
+from eddybrake import PackagePath  # shipped beside fmu_common in every FMU
 
-    All pythonfmu FMUs of a process share the first copy of this package imported, from the
-    first FMU's ``resources/`` folder; a host may delete that folder while the process goes on
-    (``fmpy.simulate_fmu`` removes its extraction after the run).  A module of the package that
-    no FMU had imported yet would then not be found and the next FMU would fail to
-    instantiate; with this path it is taken from the next copy on ``sys.path`` (every FMU puts
-    its ``resources/`` there), the same code of the same build.
-    """
-
-    def __iter__(self):
-        import os
-        import sys
-        seen = set()
-        for folder in list.__iter__(self):
-            if os.path.isdir(folder):
-                seen.add(os.path.realpath(folder))
-                yield folder
-        for entry in list(sys.path):
-            folder = os.path.join(entry or ".", _NAME)
-            real = os.path.realpath(folder)
-            if real not in seen and os.path.isfile(os.path.join(folder, "__init__.py")):
-                seen.add(real)
-                yield folder
-
-
-_NAME = __name__
-__path__ = _PackagePath(__path__)  # noqa: F821 (set by the import system)
+__path__ = PackagePath(__name__, __path__)  # noqa: F821 (see eddybrake.PackagePath)
 
 from .slave import (FINITE, FMI_DISCARD, FMI_ERROR, FMI_FATAL, FMI_OK, FMI_WARNING, NON_NEGATIVE,
                     POSITIVE, SHIM_MARKER, STATUS_VALUE_REFERENCE, STATUS_VARIABLE, FmuSlave, Range,
