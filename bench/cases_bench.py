@@ -434,6 +434,16 @@ def cprofile(case: str, steps: int) -> str:
 
 
 # ----------------------------------------------------------------------------- main
+def child_main(measure, case: str, steps: int, repeats: int) -> int:
+    """The child side of :func:`measure_in_children`: ``measure(case, steps, repeats)`` with every
+    contender stepping under ``lean_gc()`` (as orchestrator/run.py steps), its JSON printed."""
+    from orchestrator.master import lean_gc
+    with lean_gc():
+        result = measure(case, steps, repeats)
+    print(json.dumps(result))
+    return 0
+
+
 def measure_in_children(script: Path, cases, steps: int, repeats: int) -> tuple[list, list[str]]:
     """Run ``script --_one CASE --steps N --repeats R`` in a child process per case (pythonfmu FMUs:
     one Python per process); ``(the JSON each printed last, one line per failed case)``."""
@@ -460,11 +470,7 @@ def main(argv=None) -> int:
     p.add_argument("--_profile-child", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args._one:
-        from orchestrator.master import lean_gc
-        with lean_gc():      # every contender, as orchestrator/run.py steps
-            result = measure_case(args._one, args.steps, args.repeats)
-        print(json.dumps(result))
-        return 0
+        return child_main(measure_case, args._one, args.steps, args.repeats)
     if args._profile_child:
         print(json.dumps(profile_child(args._profile_child, args.steps)))
         return 0

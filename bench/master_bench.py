@@ -7,7 +7,7 @@
 Both run the same FMUs at the same step for the same number of steps.  fmpy's SSP runner ignores
 parameter bindings and starts every connection at 0.0, which our FMUs reject as an input (a chaser
 mass of 0 kg): as a user would, the benchmark hands it the resolved parameters of the SSP
-(``parameter_set``, names ``component.variable``) and, through a small wrapper, starts its
+(``parameter_set``, names ``component.variable``) and, through the wrapper of ``tools.engines``, starts its
 connections at the components' initial outputs.  fmpy's runner is a Jacobi loop that reads and
 writes every connector by name each step and records them all; ours (Gauss-Seidel) transfers by
 value reference in one batched call per component, checks every transferred value for NaN/inf
@@ -19,7 +19,6 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
@@ -46,32 +45,11 @@ def ours(ssp: str, steps: int, algorithm: str = "gauss-seidel") -> float:
 
 
 def fmpy_ssp(ssp: str, steps: int) -> float:
-    import fmpy.ssp.simulation as fs
-    structure = load(ssp)
-    params = [SimpleNamespace(name=f"{c}.{p.name}", value=p.value)
-              for c, comp in structure.components.items() for p in comp.parameters.values()]
-    captured = {}
-    orig_get_connections, orig_do_step = fs.get_connections, fs.do_step
-
-    def get_connections(system):
-        captured["connections"] = orig_get_connections(system)
-        return captured["connections"]
-
-    def do_step(component, t, h):
-        if not captured.get("started"):    # start the connections at the initial outputs, not 0
-            captured["started"] = True
-            for a, b in captured["connections"]:
-                # (calculated parameters are not re-read by fmpy.ssp after a step: set both ends)
-                a.value = b.value = fs.get_value(a.parent, a.name)
-            captured["t0"] = time.perf_counter()
-        orig_do_step(component, t, h)
-    fs.get_connections, fs.do_step = get_connections, do_step
-    try:
-        fs.simulate_ssp(ssp, stop_time=float(steps), step_size=1.0,
-                        parameter_set=SimpleNamespace(parameters=params))
-        return (time.perf_counter() - captured["t0"]) / steps * 1e6
-    finally:
-        fs.get_connections, fs.do_step = orig_get_connections, orig_do_step
+    """``fmpy.ssp.simulate_ssp`` on the same SSP, us per step from its first step
+    (``tools.engines``: the .ssv values as its parameter_set, connections started at the
+    components' initial outputs)."""
+    from tools.engines import bench
+    return bench("fmpy-ssp", ssp, steps=steps, repeats=1)
 
 
 def main(argv=None) -> int:

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import collections
-import json
 import os
 import platform
 import statistics
@@ -38,7 +37,7 @@ for p in (REPO, REPO / "src"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
-from cases_bench import measure_in_children  # noqa: E402  (bench/ is the script's folder)
+from cases_bench import child_main, measure_in_children  # noqa: E402  (bench/ is the script's folder)
 
 CASES = ("ariane4", "ariane5", "sphere2d", "envisat")
 BATCH = 10
@@ -162,11 +161,7 @@ def main(argv=None) -> int:
     p.add_argument("--_one", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args._one:
-        from orchestrator.master import lean_gc
-        with lean_gc():      # every contender, as orchestrator/run.py steps
-            result = measure_case(args._one, args.steps, args.repeats)
-        print(json.dumps(result))
-        return 0
+        return child_main(measure_case, args._one, args.steps, args.repeats)
     if args.quick:
         args.steps, args.repeats = 100, 2
     results, failed = measure_in_children(Path(__file__).resolve(), args.cases.split(","), args.steps,

@@ -562,16 +562,20 @@ class FmuSlave(Fmi2Slave):
             return None
         transfer = self._compile_transfer(vrs, table, setter)
         if setter:
-            written = {table[vr][0] for vr in vrs}
-            transfer.ranges = [(a, c) for a, c in self._range_checks if a in written]
+            transfer.ranges = self._ranges_written(vrs)
         cache[vrs] = transfer
         return transfer
+
+    def _ranges_written(self, vrs) -> list:
+        """The (attribute, Range) checks, narrower than finite, of the inputs ``vrs`` write."""
+        written = {self._vr_set_input[vr][0] for vr in vrs}
+        return [(a, c) for a, c in self._range_checks if a in written]
 
     # The status shim's fast path (tools/fmi2_shim, "Fast path"): for a value-reference list the
     # shim sees for the first time it asks for one function doing what get_real / set_real do
     # for that list, then calls it directly at every step.  Same code, without pythonfmu's
     # per-call conversions; None sends the list through pythonfmu (parameters, unknown value
-    # references, a subclass overriding get_real / set_real, a full cache).
+    # references, a subclass overriding get_real / set_real, a full getter cache).
     def _fast_getter(self, vrs):
         """``fn() -> list`` of the values of ``vrs`` (refreshing the lazy outputs first when
         ``vrs`` has one and they are stale), or None."""
@@ -601,11 +605,10 @@ class FmuSlave(Fmi2Slave):
         if self._vr_get is None:
             self._build_vr_tables()
         key = tuple(vrs)
-        setter = self._setters.get(key) or self._compiled(key, setter=True)
-        if setter is None:
+        if any(vr not in self._vr_set_input for vr in key):
             return None
         transfer = self._compile_transfer(key, self._vr_set_input, setter=True, cast=False)
-        d, ranges, flags = self.__dict__, setter.ranges, self.input_flags
+        d, ranges, flags = self.__dict__, self._ranges_written(key), self.input_flags
 
         def set_(values):
             transfer(d, values)

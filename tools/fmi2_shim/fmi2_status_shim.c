@@ -443,9 +443,12 @@ static fmi2Status fast_exception_locked(Shim *s, const char *where)
     return fmi2Fatal;
 }
 
-/* Messages logged by the slave during a fast call: let pythonfmu drain them into our logger. */
-static void fast_flush_log(Shim *s, int pending)
+/* End of a fast call: release the GIL, then hand on the messages the slave logged during the
+   call (if any) by one pythonfmu call, which drains its queue into our logger. */
+static void fast_end(Shim *s, struct Fast *f, int gil)
 {
+    int pending = py.ListSize(f->log_queue) > 0;
+    py.GILState_Release(gil);
     if (!pending) return;
     fmi2ValueReference vr = SHIM_STATUS_VR;
     fmi2Integer value;
@@ -555,9 +558,7 @@ FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[
                 py.DecRef(list);
                 if (py.ErrOccurred() != NULL) st = fast_exception_locked(s, "fmi2GetReal");
             }
-            int pending = py.ListSize(f->log_queue) > 0;
-            py.GILState_Release(gil);
-            fast_flush_log(s, pending);
+            fast_end(s, f, gil);
             return st;
         }
         py.GILState_Release(gil);
@@ -592,9 +593,7 @@ FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[
                     if (r == NULL) st = fast_exception_locked(s, "fmi2SetReal");
                     else py.DecRef(r);
                 }
-                int pending = py.ListSize(f->log_queue) > 0;
-                py.GILState_Release(gil);
-                fast_flush_log(s, pending);
+                fast_end(s, f, gil);
                 return st;
             }
             py.GILState_Release(gil);
@@ -653,9 +652,7 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunication
             ok = py.IsTrue(r) == 1;
             py.DecRef(r);
         }
-        int pending = py.ListSize(f->log_queue) > 0;
-        py.GILState_Release(gil);
-        fast_flush_log(s, pending);
+        fast_end(s, f, gil);
         if (st == fmi2Fatal) return st;
         f->stepped = 1;
         f->last_successful_time = currentCommunicationPoint + (ok ? communicationStepSize : 0.0);
