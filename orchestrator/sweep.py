@@ -50,7 +50,7 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 if __package__ in (None, ""):  # run as a script: make the repository importable
@@ -765,6 +765,16 @@ def _plt():
     return plt
 
 
+def _save(plt, fig, out: Path, name: str, title: str = "") -> Path:
+    """Title, layout, ``out/name`` at 110 dpi, figure closed; the file's path."""
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+    return out / name
+
+
 def plot_vs_params(rows, params, out: Path, y="delta_v_m_s", name="dv_vs_params.png", title=""):
     """Outcome ``y`` against each varied numeric parameter (log axis when it spans > 10x)."""
     num = []
@@ -802,12 +812,7 @@ def plot_vs_params(rows, params, out: Path, y="delta_v_m_s", name="dv_vs_params.
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=7)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
-    return out / name
+    return _save(plt, fig, out, name, title)
 
 
 def plot_histograms(rows, out: Path, keys=("delta_v_m_s", "dv_per_deg_s", "omega_final_deg_s", "max_abs_eps_r"),
@@ -837,12 +842,7 @@ def plot_histograms(rows, out: Path, keys=("delta_v_m_s", "dv_per_deg_s", "omega
             ax.grid(alpha=0.3)
         for ax, k in zip(axes[-1], keys):
             ax.set_xlabel(k)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
-    return out / name
+    return _save(plt, fig, out, name, title)
 
 
 def plot_rank(table, horizons, kind, stats, out: Path, name="proxy_vs_long.png"):
@@ -858,10 +858,7 @@ def plot_rank(table, horizons, kind, stats, out: Path, name="proxy_vs_long.png")
         st = stats.get(f"{kind}@{hz:g}", {})
         ax.set_title(f"Spearman {st.get('spearman', float('nan')):.3f} (n = {len(pts)})", fontsize=9)
         ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
-    return out / name
+    return _save(plt, fig, out, name)
 
 
 def plot_convergence(rows, out: Path, name="convergence.png"):
@@ -878,10 +875,7 @@ def plot_convergence(rows, out: Path, name="convergence.png"):
     ax.set_ylabel("objective")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
-    return out / name
+    return _save(plt, fig, out, name)
 
 
 # --- commands ----------------------------------------------------------------------------------
