@@ -34,7 +34,7 @@ RUN_ANNOTATION = "org.eddybrake.run"
 EB_NS = "https://eddybrake.org/SSP/RunAnnotations"
 KINDS = ("goal", "failure", "warning")
 #: options that may be given with --resume (the others come from the checkpoint)
-RESUME_OPTIONS = ("resume", "quiet", "no_plots", "checkpoint_every")
+RESUME_OPTIONS = ("resume", "quiet", "no_plots", "checkpoint_every", "parallel")
 MAX_STEPS = 1e15
 
 
@@ -61,6 +61,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="override a parameter of the SSP, in the FMU variable's unit, e.g. "
                         "'controller.tau_m1=25' (repeatable; highest precedence)")
     p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    p.add_argument("--parallel", choices=("auto", "on", "off"), default="auto",
+                   help="step components that do not feed each other within a step (Ariane-4: controller and "
+                        "target) at the same time, one in a worker process; same results bit for bit. "
+                        "auto (default): on x86-64 with 2 CPUs or more; off for sweeps that fill the CPUs")
     p.add_argument("--output-interval", type=float, help="recording interval [s] (default: every step)")
     p.add_argument("--output-dir", default=None, help="results folder (default: results/<system name>)")
     p.add_argument("--checkpoint-every", type=float, metavar="S",
@@ -68,8 +72,8 @@ def _parser() -> argparse.ArgumentParser:
                         "and at Ctrl-C, for --resume")
     p.add_argument("--resume", metavar="DIR",
                    help="continue the killed or interrupted run whose results folder DIR holds a checkpoint.json; "
-                        "the SSP and the options come from the checkpoint (only --quiet, --no-plots and "
-                        "--checkpoint-every may be given)")
+                        "the SSP and the options come from the checkpoint (only --quiet, --no-plots, "
+                        "--checkpoint-every and --parallel may be given)")
     p.add_argument("--no-plots", action="store_true", help="do not draw the PNG plots")
     p.add_argument("--no-case-conditions", action="store_true",
                    help="ignore the stop and warning conditions stored in the SSD annotation")
@@ -144,6 +148,7 @@ def _resumed_args(args: argparse.Namespace) -> tuple[argparse.Namespace, dict]:
     out_dir = Path(args.resume)
     ck = checkpoint.read(out_dir)
     stored = dict(ck["args"])
+    stored.setdefault("parallel", "auto")      # checkpoints written before --parallel existed
     if set(stored) != set(defaults):
         raise CheckpointError(f"{out_dir / checkpoint.FILE}: the checkpoint's options "
                               f"({', '.join(sorted(stored))}) are not those of this run.py")
@@ -154,6 +159,8 @@ def _resumed_args(args: argparse.Namespace) -> tuple[argparse.Namespace, dict]:
     new.no_plots = args.no_plots or stored["no_plots"]
     if args.checkpoint_every is not None:
         new.checkpoint_every = args.checkpoint_every
+    if args.parallel != defaults["parallel"]:
+        new.parallel = args.parallel           # how the run steps, not what it computes
     return new, ck
 
 
@@ -278,7 +285,7 @@ def _main(argv=None) -> int:
         checkpoint.remove(out_dir)            # a new run: an old checkpoint here is no longer valid
     watch = sorted({n for c, _, _ in conditions for n in c.names} | set(summary_keys.values()))
     master = Master(structure, step_size=step, start_time=structure.start_time, algorithm=args.algorithm,
-                    watch=watch)
+                    watch=watch, parallel={"auto": "auto", "on": True, "off": False}[args.parallel])
     summary = {"ssp": str(args.ssp), "system": structure.name, "algorithm": args.algorithm,
                "step_s": step, "stop_time_s": stop, "stop_reason": None}
     stored_args = dict(vars(args), resume=None)
@@ -362,7 +369,8 @@ def _main(argv=None) -> int:
     sim = master.time - structure.start_time
     summary.update({"sim_time_s": sim, "steps": master.steps, "wall_time_s": wall,
                     "real_time_factor": sim / wall if wall > 0 else None,
-                    "us_per_step": 1e6 * wall / master.steps if master.steps else None})
+                    "us_per_step": 1e6 * wall / master.steps if master.steps else None,
+                    "worker_processes": list(getattr(master, "remote", []))})
     if resumed_at:
         summary["resumed_at_s"] = resumed_at
     if master.slaves:
@@ -477,6 +485,8 @@ def _loop(master, recorder, conditions, n_steps, every, stop, quiet, checkpoint_
                     break
                 if checkpoint_steps and k % checkpoint_steps == 0 and k < n_steps:
                     save(k, warnings)
+                if k < n_steps:
+                    master.post_ahead()        # the run goes on: start the next step of a worker now
                 if bar is not None and k - last >= 1000:
                     wall = _time.perf_counter() - t0
                     bar.update(k - last)

@@ -116,7 +116,8 @@ class RunSpec:
 
     def argv(self, out_dir: Path) -> list[str]:
         cmd = [sys.executable, str(Path(self.repo) / "orchestrator" / "run.py"), self.ssp,
-               "--output-dir", str(out_dir), "--quiet", "--no-plots"]
+               "--output-dir", str(out_dir), "--quiet", "--no-plots",
+               "--parallel", "off"]      # the sweep fills the CPUs with runs already
         if self.stop_time is not None:
             cmd += ["--stop-time", repr(float(self.stop_time))]
         if self.output_interval is not None:
