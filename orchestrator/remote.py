@@ -28,6 +28,7 @@ costs almost nothing.
 from __future__ import annotations
 
 import ctypes
+import gc
 import mmap
 import os
 import pickle
@@ -49,6 +50,7 @@ STEP, SET, DO, GET_OUT, GET_REC = 1, 2, 3, 4, 5
 FUNCTIONS = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal"}    # FAILED -> function name
 
 SPIN_S = 0.005          # how long a waiting side spins before it sleeps in polls
+_YOUNG = 100_000         # young-generation threshold of the worker's collector (master.lean_gc)
 _REPO = Path(__file__).resolve().parents[1]
 
 
@@ -366,6 +368,12 @@ class _Worker:
             if s is None:
                 self.handle(conn.recv())
                 continue
+            if not gc.isenabled() or gc.get_threshold()[0] != _YOUNG:
+                # the stepping loop's garbage collection, as the master's (master.lean_gc): the
+                # FMU's objects frozen out of the scans, a young collection every _YOUNG
+                # allocations instead of every 700 (the step allocates many short-lived tuples)
+                gc.freeze()
+                gc.set_threshold(_YOUNG, *gc.get_threshold()[1:])
             ctl = s.ctl
             spins = 0
             t_sleep = None
