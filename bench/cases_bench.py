@@ -157,7 +157,9 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     from orchestrator.ssp import load
     structure = load(REPO / "ssp" / f"{case}.ssp")
     h = structure.step_size
-    masters = {k: Master(structure, step_size=h, record=[]) for k in ("cosim", "instr", "stub")}
+    # serial masters (parallel=False): the breakdown wraps and stubs the FMI calls of every FMU
+    # in this process; bench/monolithic_bench.py and full_case.py measure the parallel master
+    masters = {k: Master(structure, step_size=h, record=[], parallel=False) for k in ("cosim", "instr", "stub")}
     for m in masters.values():
         m.initialize()
     # imported only now: the FMUs, instantiated first, have put the core they ship (in the SSP) on
@@ -317,7 +319,7 @@ def profile_child(case: str, steps: int) -> dict:
     from orchestrator.master import Master
     from orchestrator.ssp import load
     structure = load(REPO / "ssp" / f"{case}.ssp")
-    m = Master(structure, step_size=structure.step_size, record=[])
+    m = Master(structure, step_size=structure.step_size, record=[], parallel=False)
     m.initialize()
     for _ in range(20):
         m.do_step()
@@ -419,7 +421,7 @@ def cprofile(case: str, steps: int) -> str:
     from orchestrator.master import Master
     from orchestrator.ssp import load
     structure = load(REPO / "ssp" / f"{case}.ssp")
-    m = Master(structure, step_size=structure.step_size, record=[])
+    m = Master(structure, step_size=structure.step_size, record=[], parallel=False)
     m.initialize()
     prof = cProfile.Profile()
     prof.enable()

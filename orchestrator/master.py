@@ -189,10 +189,15 @@ class RemoteSlave(_Slave):
         self._get, self._set, self._do = self._remote_get, self._remote_set, self._remote_do
 
     def set_io(self, inputs, outputs, recorded, n_in_step=None, n_out_step=None) -> None:
+        """The input and record buffers are the shared ones; the outputs land in the shared
+        ``shm_out`` and are copied into ``out_buf``, a list of the master's own, when collected:
+        what stop conditions and recording read never changes while a step of the worker
+        (:meth:`Master.post_ahead`) is on its way."""
         super().set_io(inputs, outputs, recorded, n_in_step, n_out_step)
         shared = self.fmu.attach(self.n_in, self.n_out, self.n_rec, self.in_vr, self.out_vr, self.rec_vr,
                                  self.n_in_step, self.n_out_step)
-        self.in_buf, self.out_buf, self.rec_buf = shared.in_buf, shared.out_buf, shared.rec_buf
+        self.in_buf, self.shm_out, self.rec_buf = shared.in_buf, shared.out_buf, shared.rec_buf
+        self.out_buf = [0.0] * self.n_out
 
     def _remote_set(self, comp, vr, n, buf) -> int:
         from .remote import SET
@@ -203,7 +208,10 @@ class RemoteSlave(_Slave):
         from .remote import GET_OUT, GET_REC
         rec = vr is self.rec_vr
         assert buf is (self.rec_buf if rec else self.out_buf), "a remote instance transfers its own buffers only"
-        return self.fmu.command(GET_REC if rec else GET_OUT, n.value)
+        status = self.fmu.command(GET_REC if rec else GET_OUT, n.value)
+        if not rec:
+            self.out_buf[:n.value] = self.shm_out[:n.value]
+        return status
 
     def _remote_do(self, comp, t, h, no_prior) -> int:
         from .remote import DO
@@ -579,13 +587,14 @@ class Master:
                     if status > 1:
                         raise FMUError(name, FUNCTIONS[failed], t1 if failed == 3 else t, status, sl.detail())
                     if n_out:
-                        values = out_buf[:]
+                        values = sl.shm_out[:n_out]
                         if check_finite:
                             total = sum(values)
                             if total - total != 0.0:
                                 for i, v in enumerate(values):
                                     if not math.isfinite(v):
                                         raise NonFiniteOutput(name, sl.outputs[i], t1, v)
+                        out_buf[:n_out] = values         # the master's copy (RemoteSlave.set_io)
                         lists[index] = values
         else:
             for name in self.order:
@@ -617,6 +626,11 @@ class Master:
             sl.fmu.post_step(t, h)
         self._ahead = True
         return True
+
+    @property
+    def ahead(self) -> bool:
+        """True between :meth:`post_ahead` and the next :meth:`do_step`."""
+        return self._ahead
 
     def _not_ahead(self, what: str) -> None:
         if self._ahead:

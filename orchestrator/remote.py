@@ -292,6 +292,10 @@ class _Worker:
         self.out_vr = (fmi2ValueReference * len(out_vr))(*out_vr)
         self.rec_vr = (fmi2ValueReference * len(rec_vr))(*rec_vr)
         self.c_in_step, self.c_out_step = ctypes.c_size_t(n_in_step), ctypes.c_size_t(n_out_step)
+        s = self.shared
+        self.set_args = (self.comp, self.in_vr, self.c_in_step, s.in_buf)
+        self.do_args = (self.comp, s.t, s.h, self.true)
+        self.get_args = (self.comp, self.out_vr, self.c_out_step, s.out_buf)
 
     def _logs(self):
         return None                              # the reply carries them
@@ -333,18 +337,21 @@ class _Worker:
         ctl = s.ctl
         command = ctl[CMD]
         failed = 0
-        if command == STEP:
-            status = self.set(self.comp, self.in_vr, self.c_in_step, s.in_buf)
+        if command == STEP:                      # the hot path: argument tuples made in _attach
+            status = self.set(*self.set_args)
             if status > 1:
                 failed = 1
             else:
-                status = max(status, self.do(self.comp, s.t, s.h, self.true))
-                if status > 1:
-                    failed = 2
+                st = self.do(*self.do_args)
+                if st > 1:
+                    status, failed = st, 2
                 else:
-                    status = max(status, self.get(self.comp, self.out_vr, self.c_out_step, s.out_buf))
-                    if status > 1:
-                        failed = 3
+                    status |= st                 # fmi2OK 0 or fmi2Warning 1 so far
+                    st = self.get(*self.get_args)
+                    if st > 1:
+                        status, failed = st, 3
+                    else:
+                        status |= st
         elif command == SET:
             status = self.set(self.comp, self.in_vr, ctypes.c_size_t(ctl[COUNT]), s.in_buf)
         elif command == DO:

@@ -453,17 +453,13 @@ def _loop(master, recorder, conditions, n_steps, every, stop, quiet, checkpoint_
                     recorder.write(master.time, master.values())
                 if conditions:
                     try:
-                        if pending:
-                            i = first_warning()
-                            while i >= 0:          # report each warning that holds now, once
-                                _warn(pending.pop(i), warnings, master.time, bar)
-                                first_warning = FirstTrue([c for c, _ in pending], sources)
-                                i = first_warning()
                         i = first_stop()
                     except ConditionError as exc:
                         raise ConditionError(f"{exc} at t = {master.time:g} s") from None
-                    hit = None if i < 0 else stops[i][1:]
-                    if hit is not None:
+                    if i >= 0:
+                        hit = stops[i][1:]
+                        if pending:                # a warning that holds at the stop is reported too
+                            _warnings_now(pending, warnings, first_warning, sources, master.time, bar)
                         if k % every:
                             recorder.write(master.time, master.values())
                         result["stop_reason"] = hit[0]
@@ -472,7 +468,14 @@ def _loop(master, recorder, conditions, n_steps, every, stop, quiet, checkpoint_
                         if hit[1] == "goal":
                             result["time_to_threshold_s"] = master.time
                         break
-                if interrupted:
+                # the run goes on: a component in a worker starts its next step now, while the
+                # warnings, the progress bar and the next step's first components are done here
+                # (orchestrator.master.Master.post_ahead; not before a checkpoint or an interrupt)
+                if k < n_steps and not interrupted and not (checkpoint_steps and k % checkpoint_steps == 0):
+                    master.post_ahead()
+                if pending:
+                    first_warning = _warnings_now(pending, warnings, first_warning, sources, master.time, bar)
+                if interrupted and not master.ahead:
                     if save is not None and k < n_steps:
                         save(k, warnings)      # before the extra row: a resume cuts that row off
                         result["interrupted"] = True
@@ -485,8 +488,6 @@ def _loop(master, recorder, conditions, n_steps, every, stop, quiet, checkpoint_
                     break
                 if checkpoint_steps and k % checkpoint_steps == 0 and k < n_steps:
                     save(k, warnings)
-                if k < n_steps:
-                    master.post_ahead()        # the run goes on: start the next step of a worker now
                 if bar is not None and k - last >= 1000:
                     wall = _time.perf_counter() - t0
                     bar.update(k - last)
@@ -500,6 +501,20 @@ def _loop(master, recorder, conditions, n_steps, every, stop, quiet, checkpoint_
                 bar.update(master.steps - last)
                 bar.close()
     return result
+
+
+def _warnings_now(pending, warnings, first_warning, sources, t, bar):
+    """Report each pending warning that holds now, once (dropped from ``pending``); returns the
+    FirstTrue chain of those still pending."""
+    try:
+        i = first_warning()
+        while i >= 0:
+            _warn(pending.pop(i), warnings, t, bar)
+            first_warning = FirstTrue([c for c, _ in pending], sources)
+            i = first_warning()
+    except ConditionError as exc:
+        raise ConditionError(f"{exc} at t = {t:g} s") from None
+    return first_warning
 
 
 def _warn(warning, warnings, t, bar) -> None:
