@@ -300,8 +300,8 @@ class Master:
         if not supported(need_cpus=self.parallel == "auto"):
             if self.parallel == "auto":
                 return []
-            raise ValueError("parallel stepping needs an x86-64 machine (its shared-memory protocol relies "
-                             "on total store order); run with parallel off")
+            raise ValueError("parallel stepping needs an x86-64 machine with a POSIX system (its shared-memory "
+                             "protocol relies on total store order); run with parallel off")
         budget = max(usable_cpus() - 1, 1)
         remote = [n for lvl in self.levels() for n in lvl[1:]]
         return remote[:budget]

@@ -22,7 +22,7 @@ The protocol relies on stores becoming visible in program order (the data before
 number), which x86-64 guarantees (total store order); :func:`supported` says whether this
 machine qualifies.  The worker ignores SIGINT (Ctrl-C reaches the whole process group: the
 master stops the run cleanly and ends the worker) and ends when the master's socket closes.
-Waiting for a step spins for a few milliseconds, then sleeps in short polls, so an idle worker
+Waiting for a step spins for 20 milliseconds, then sleeps in short polls, so an idle worker
 costs almost nothing.
 """
 from __future__ import annotations
@@ -49,7 +49,7 @@ N_CTL = 8
 STEP, SET, DO, GET_OUT, GET_REC = 1, 2, 3, 4, 5
 FUNCTIONS = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal"}    # FAILED -> function name
 
-SPIN_S = 0.005          # how long a waiting side spins before it sleeps in polls
+SPIN_S = 0.02           # how long a waiting side spins before it sleeps in polls
 _YOUNG = 100_000         # young-generation threshold of the worker's collector (master.lean_gc)
 _REPO = Path(__file__).resolve().parents[1]
 
@@ -63,10 +63,11 @@ def usable_cpus() -> int:
 
 
 def supported(need_cpus: bool = True) -> bool:
-    """True on machines where the shared-memory protocol is safe, x86-64 (total store order),
-    and (``need_cpus``) can help: at least two CPUs this process may run on."""
+    """True on machines where the shared-memory protocol is safe, x86-64 (total store order)
+    under a POSIX system (the worker gets its socket by ``pass_fds``), and (``need_cpus``) can
+    help: at least two CPUs this process may run on."""
     x86 = platform.machine().lower() in ("x86_64", "amd64")
-    return x86 and (usable_cpus() >= 2 or not need_cpus)
+    return x86 and os.name == "posix" and (usable_cpus() >= 2 or not need_cpus)
 
 
 class RemoteError(RuntimeError):
@@ -116,9 +117,14 @@ class RemoteFMU:
         ours, theirs = socket.socketpair()
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([str(_REPO)] + [p for p in [env.get("PYTHONPATH")] if p])
-        self.proc = subprocess.Popen([sys.executable, "-m", "orchestrator.remote", str(theirs.fileno())],
-                                     pass_fds=(theirs.fileno(),), env=env, stdin=subprocess.DEVNULL)
-        theirs.close()
+        try:
+            self.proc = subprocess.Popen([sys.executable, "-m", "orchestrator.remote", str(theirs.fileno())],
+                                         pass_fds=(theirs.fileno(),), env=env, stdin=subprocess.DEVNULL)
+        except (OSError, ValueError) as exc:
+            ours.close()
+            raise RemoteError(f"cannot start the worker process of '{name}': {exc}") from None
+        finally:
+            theirs.close()
         self.conn = Connection(ours.detach())
         self.shared: _Shared | None = None
         self._seq = 0
