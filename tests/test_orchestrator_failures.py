@@ -68,14 +68,15 @@ def fmus(tmp_path_factory):
     return out
 
 
-def system(tmp_path, fmus, **times):
-    """The src -> bad system with ``bad``'s t_* parameters, as a folder."""
+def system(tmp_path, fmus, ssd=SSD, **times):
+    """The src -> bad system (or another ``ssd`` of the same two FMUs) with ``bad``'s t_*
+    parameters, as a folder."""
     folder = tmp_path / "misbehave"
     (folder / "resources").mkdir(parents=True)
     for f in ("OrchSource.fmu", "OrchMisbehave.fmu"):
         shutil.copy(fmus / f, folder / "resources" / f)
     params = "".join(f'<ssv:Parameter name="{k}"><ssv:Real value="{v!r}"/></ssv:Parameter>' for k, v in times.items())
-    (folder / "SystemStructure.ssd").write_text(SSD.format(params=params))
+    (folder / "SystemStructure.ssd").write_text(ssd.format(params=params))
     return folder
 
 

@@ -10,9 +10,7 @@ Ctrl-C to the whole process group) and the machines where parallel stepping is r
 """
 from __future__ import annotations
 
-import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -26,6 +24,7 @@ from orchestrator.master import FMUError, Master
 from orchestrator.ssp import load
 from tests.fixtures.ssp_cases import FIXTURES, REPO, RUN_PY, build_fixture_fmus
 from tests.test_orchestrator_failures import SSD as CHAIN_SSD
+from tests.test_orchestrator_failures import system as failure_system
 from tests.test_orchestrator_resume import STOP, start_and_kill, summary_of, without_wall_clock
 
 ARIANE4 = REPO / "ssp" / "ariane4.ssp"
@@ -168,13 +167,7 @@ def side_by_side(tmp_path_factory):
 
 def _system(tmp_path, side_by_side, **times) -> Path:
     fmus, ssd = side_by_side
-    folder = tmp_path / "side_by_side"
-    (folder / "resources").mkdir(parents=True)
-    for f in ("OrchSource.fmu", "OrchMisbehave.fmu"):
-        shutil.copy(fmus / f, folder / "resources" / f)
-    params = "".join(f'<ssv:Parameter name="{k}"><ssv:Real value="{v!r}"/></ssv:Parameter>' for k, v in times.items())
-    (folder / "SystemStructure.ssd").write_text(ssd.format(params=params))
-    return folder
+    return failure_system(tmp_path, fmus, ssd=ssd, **times)
 
 
 @pytest.mark.parametrize("times", [{"t_nan": 0.35}, {"t_inf": 0.55}, {"t_discard": 0.25},
