@@ -114,7 +114,7 @@ def rows_static(ssp_sphere=ROOT / "ssp" / "sphere2d") -> tuple[list, dict]:
             expl += " The paper truncates −4.999 to −4.9; SEED-NOTES gives −5 ± 8.66i."
         if val == complex(-0.00002, 0):
             expl += " SEED-NOTES fact 1: −2e-5…−3e-5 (the coupled eddy-current mode)."
-        rows.append(Row(f"root of |Δ(s)| (eq 68), sphere example", val, complex(best),
+        rows.append(Row("root of |Δ(s)| (eq 68), sphere example", val, complex(best),
                         rel=abs(best - val) / abs(val) if val else None, tol=None,
                         status="pass" if ok else "fail", explanation=expl))
     rows.append(Row("roots with eq 67's printed B₄₂ = −1/τ_m3 (eq 57 has −1/τ_m5)",
@@ -178,7 +178,7 @@ def rows_static(ssp_sphere=ROOT / "ssp" / "sphere2d") -> tuple[list, dict]:
                     status="trend" if ok16 else "fail",
                     explanation="Exact loop field and Jacobian (coil.loop_field_and_jacobian) vs eq 73; "
                     "on the axis the ratio is (1 + a²/d²)⁴ (tests/test_eddy.py)."))
-    a, fm, fd = data["fig16"]["a"], data["fig16"]["F_mtt_a"], data["fig16"]["F_dip_a"]
+    fm, fd = data["fig16"]["F_mtt_a"], data["fig16"]["F_dip_a"]
     ok17 = bool(np.all(np.diff(fm) < 0) and np.all(np.diff(fd) >= -1e-12 * fd[0]))
     rows.append(Row("Figure 17: with B_Gt = 150 µT at 10 m, MTT force decreases with coil radius, dipole does not",
                     "trend", f"F_MTT {fm[0]:.3g} → {fm[-1]:.3g} N, F_dip {fd[0]:.3g} → {fd[-1]:.3g} N",
