@@ -361,7 +361,28 @@ def test_target_loads_vs_numpy_magpylib(cases, gravity, gg, coil, earth):
     check the superposition.  (Measured: errors <= 6e-2 of the bounds with the FD gradient,
     <= 2e-3 otherwise.)
     """
-    cs = cases
+    _check_target_loads(cases, gravity, gg, coil, earth)
+
+
+@pytest.fixture(scope="module")
+def principal_cases(cases):
+    """The same states with inertia and tensor reduced to their diagonals (principal axes, as in
+    every case of the papers): TargetModel.loads and rigid_body.rk4_step then skip the products
+    by the zero entries."""
+    cs = dict(cases)
+    cs["inertia"] = np.array([np.diag(np.diag(m)) for m in cases["inertia"]])
+    cs["tensor"] = np.array([np.diag(np.diag(m)) for m in cases["tensor"]])
+    return cs
+
+
+@pytest.mark.parametrize("gravity,gg,coil,earth", [(True, True, "exact", "dipole+rate"), (False, True, "dipole", "off"),
+                                                   (False, False, "exact", "dipole")])
+def test_target_loads_on_principal_axes_vs_numpy_magpylib(principal_cases, gravity, gg, coil, earth):
+    """The principal-axes path of ``loads`` against the same truths and tolerances."""
+    _check_target_loads(principal_cases, gravity, gg, coil, earth)
+
+
+def _check_target_loads(cs, gravity, gg, coil, earth):
     worst_F = worst_T = 0.0
     for k in range(cs["n"]):
         model = _target(cs, k, gravity, gg, coil, earth)

@@ -287,7 +287,8 @@ def test_convergence_order_4_against_closed_form_axisymmetric(conserve):
             assert math.log2(e_coarse / e_fine) == pytest.approx(4.0, abs=0.2), err
 
 
-def test_generic_rk4_order_and_consistency_with_rk4_step():
+@pytest.mark.parametrize("axes", ["full", "principal"])
+def test_generic_rk4_order_and_consistency_with_rk4_step(axes):
     # y' = -y + sin t: order 4 against the closed form y = (3/2) e^-t + (sin t - cos t)/2
     f = lambda t, y: (-y[0] + math.sin(t),)   # noqa: E731
     exact = 1.5 * math.exp(-4.0) + 0.5 * (math.sin(4.0) - math.cos(4.0))
@@ -299,8 +300,11 @@ def test_generic_rk4_order_and_consistency_with_rk4_step():
         errs.append(abs(y[0] - exact))
     for a, b in zip(errs, errs[1:]):
         assert math.log2(a / b) == pytest.approx(4.0, abs=0.2)
-    # rk4_step is rk4 on derivative() with the stage quaternions normalised, then normalised
+    # rk4_step is rk4 on derivative() with the stage quaternions normalised, then normalised;
+    # "principal": a diagonal inertia, rk4_step's path without the zero products
     inertia = full_inertia()
+    if axes == "principal":
+        inertia = tuple(tuple(inertia[i][j] if i == j else 0.0 for j in range(3)) for i in range(3))
     inv = rb.inertia_inverse(inertia)
     s0 = rb.make_state((7e6, 1e5, -2e5), (10.0, 7.5e3, 3.0), (0.5, 0.5, -0.5, 0.5), OMEGA0)
     loads = lambda t, s: ((-3.0 * s[0], -2.0 * s[1], -1.0 * s[2]),   # noqa: E731

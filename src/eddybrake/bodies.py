@@ -82,6 +82,11 @@ EARTH_DIPOLE_A_M2 = 7.72e22
 _W = (1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0)   # RK4 stage weights, calls k1..k4
 
 
+def _is_diagonal(m: Mat3) -> bool:
+    """All off-diagonal entries of the 3x3 ``m`` are zero."""
+    return all(m[i][j] == 0.0 for i in range(3) for j in range(3) if i != j)
+
+
 def substeps(step_s: float, internal_step_s: float) -> int:
     """Number of equal RK4 sub-steps so that none exceeds ``internal_step_s``."""
     return max(1, math.ceil(step_s / internal_step_s - 1e-9))
@@ -140,6 +145,10 @@ class TargetModel:
         mu_eff = validate_mu_eff(mu_eff)
         tensor_T = validate_tensor(tensor_T, "tensor_T")
         self.M_eff_T = tuple(tuple(mu_eff * x for x in row) for row in tensor_T)
+        # principal axes: loads() skips the products by the zero entries (rigid_body.rk4_step does
+        # the same for I and I^-1; same values, see there)
+        self._inertia_diag = _is_diagonal(self.inertia_T)
+        self._M_diag = _is_diagonal(self.M_eff_T)
         if coil_field not in ("exact", "dipole"):
             raise ValueError(f"coil_field must be 'exact' or 'dipole', got {coil_field!r}")
         if earth_field not in EARTH_FIELDS:
@@ -292,9 +301,12 @@ class TargetModel:
                 by = a01 * rx + a11 * ry + a21 * rz
                 bz = a02 * rx + a12 * ry + a22 * rz
                 (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = self.inertia_T
-                ix = i00 * bx + i01 * by + i02 * bz
-                iy = i10 * bx + i11 * by + i12 * bz
-                iz = i20 * bx + i21 * by + i22 * bz
+                if self._inertia_diag:
+                    ix = i00 * bx; iy = i11 * by; iz = i22 * bz  # noqa: E702
+                else:
+                    ix = i00 * bx + i01 * by + i02 * bz
+                    iy = i10 * bx + i11 * by + i12 * bz
+                    iz = i20 * bx + i21 * by + i22 * bz
                 g = 3.0 * k / r2
                 tx, ty, tz = g * (by * iz - bz * iy), g * (bz * ix - bx * iz), g * (bx * iy - by * ix)
         coil = self.coil_eddy and self.coil_ampere_turns_A != 0.0
@@ -340,9 +352,12 @@ class TargetModel:
             uy = a01 * sx + a11 * sy + a21 * sz
             uz = a02 * sx + a12 * sy + a22 * sz
             (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = self.M_eff_T
-            vx = m00 * ux + m01 * uy + m02 * uz
-            vy = m10 * ux + m11 * uy + m12 * uz
-            vz = m20 * ux + m21 * uy + m22 * uz
+            if self._M_diag:
+                vx = m00 * ux; vy = m11 * uy; vz = m22 * uz  # noqa: E702
+            else:
+                vx = m00 * ux + m01 * uy + m02 * uz
+                vy = m10 * ux + m11 * uy + m12 * uz
+                vz = m20 * ux + m21 * uy + m22 * uz
             mx = a00 * vx + a01 * vy + a02 * vz
             my = a10 * vx + a11 * vy + a12 * vz
             mz = a20 * vx + a21 * vy + a22 * vz

@@ -378,6 +378,11 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
         raise ValueError(f"mass_kg must be > 0 kg, got {mass_kg}")
     (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = inertia_B
     (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = inertia_inv_B
+    # principal axes (the usual case): I w and I^-1 g without the products by the zero entries.
+    # Same values (x + 0.0 * y == x for x != 0); only the sign of an exactly zero component can
+    # differ (-0.0 against 0.0), which nothing downstream distinguishes but print.
+    diag = (i01 == 0.0 and i02 == 0.0 and i10 == 0.0 and i12 == 0.0 and i20 == 0.0 and i21 == 0.0
+            and j01 == 0.0 and j02 == 0.0 and j10 == 0.0 and j12 == 0.0 and j20 == 0.0 and j21 == 0.0)
     inv_m = 1.0 / mass_kg
     hh = 0.5 * h
     tm = t + hh
@@ -395,9 +400,12 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     # Each stage: (lx, ly, lz) = I w, (gx, gy, gz) = T - w x I w, k = F(t, y) of derivative().
     # k1 = F(t, y), eq (90)
     (fx, fy, fz), (tx, ty, tz) = loads(t, state)
-    lx = i00 * x10 + i01 * x11 + i02 * x12
-    ly = i10 * x10 + i11 * x11 + i12 * x12
-    lz = i20 * x10 + i21 * x11 + i22 * x12
+    if diag:
+        lx = i00 * x10; ly = i11 * x11; lz = i22 * x12   # noqa: E702
+    else:
+        lx = i00 * x10 + i01 * x11 + i02 * x12
+        ly = i10 * x10 + i11 * x11 + i12 * x12
+        lz = i20 * x10 + i21 * x11 + i22 * x12
     gx = tx - x11 * lz + x12 * ly
     gy = ty - x12 * lx + x10 * lz
     gz = tz - x10 * ly + x11 * lx
@@ -418,9 +426,12 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     k1_7 = 0.5 * (x6 * x10 + x8 * x12 - x9 * x11)
     k1_8 = 0.5 * (x6 * x11 - x7 * x12 + x9 * x10)
     k1_9 = 0.5 * (x6 * x12 + x7 * x11 - x8 * x10)
-    k1_10 = j00 * gx + j01 * gy + j02 * gz
-    k1_11 = j10 * gx + j11 * gy + j12 * gz
-    k1_12 = j20 * gx + j21 * gy + j22 * gz
+    if diag:
+        k1_10 = j00 * gx; k1_11 = j11 * gy; k1_12 = j22 * gz   # noqa: E702
+    else:
+        k1_10 = j00 * gx + j01 * gy + j02 * gz
+        k1_11 = j10 * gx + j11 * gy + j12 * gz
+        k1_12 = j20 * gx + j21 * gy + j22 * gz
     # k2 = F(t + h/2, y + k1/2), eq (91)
     y0 = x0 + hh * k1_0; y1 = x1 + hh * k1_1; y2 = x2 + hh * k1_2; y3 = x3 + hh * k1_3
     y4 = x4 + hh * k1_4; y5 = x5 + hh * k1_5; y6 = x6 + hh * k1_6; y7 = x7 + hh * k1_7
@@ -430,9 +441,12 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     y6 *= n; y7 *= n; y8 *= n; y9 *= n   # noqa: E702
     (fx, fy, fz), (tx, ty, tz) = loads(
         tm, (y0, y1, y2, y3, y4, y5, y6, y7, y8, y9, y10, y11, y12))
-    lx = i00 * y10 + i01 * y11 + i02 * y12
-    ly = i10 * y10 + i11 * y11 + i12 * y12
-    lz = i20 * y10 + i21 * y11 + i22 * y12
+    if diag:
+        lx = i00 * y10; ly = i11 * y11; lz = i22 * y12   # noqa: E702
+    else:
+        lx = i00 * y10 + i01 * y11 + i02 * y12
+        ly = i10 * y10 + i11 * y11 + i12 * y12
+        lz = i20 * y10 + i21 * y11 + i22 * y12
     gx = tx - y11 * lz + y12 * ly
     gy = ty - y12 * lx + y10 * lz
     gz = tz - y10 * ly + y11 * lx
@@ -450,9 +464,12 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     k2_7 = 0.5 * (y6 * y10 + y8 * y12 - y9 * y11)
     k2_8 = 0.5 * (y6 * y11 - y7 * y12 + y9 * y10)
     k2_9 = 0.5 * (y6 * y12 + y7 * y11 - y8 * y10)
-    k2_10 = j00 * gx + j01 * gy + j02 * gz
-    k2_11 = j10 * gx + j11 * gy + j12 * gz
-    k2_12 = j20 * gx + j21 * gy + j22 * gz
+    if diag:
+        k2_10 = j00 * gx; k2_11 = j11 * gy; k2_12 = j22 * gz   # noqa: E702
+    else:
+        k2_10 = j00 * gx + j01 * gy + j02 * gz
+        k2_11 = j10 * gx + j11 * gy + j12 * gz
+        k2_12 = j20 * gx + j21 * gy + j22 * gz
     # k3 = F(t + h/2, y + k2/2), eq (92)
     y0 = x0 + hh * k2_0; y1 = x1 + hh * k2_1; y2 = x2 + hh * k2_2; y3 = x3 + hh * k2_3
     y4 = x4 + hh * k2_4; y5 = x5 + hh * k2_5; y6 = x6 + hh * k2_6; y7 = x7 + hh * k2_7
@@ -462,9 +479,12 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     y6 *= n; y7 *= n; y8 *= n; y9 *= n   # noqa: E702
     (fx, fy, fz), (tx, ty, tz) = loads(
         tm, (y0, y1, y2, y3, y4, y5, y6, y7, y8, y9, y10, y11, y12))
-    lx = i00 * y10 + i01 * y11 + i02 * y12
-    ly = i10 * y10 + i11 * y11 + i12 * y12
-    lz = i20 * y10 + i21 * y11 + i22 * y12
+    if diag:
+        lx = i00 * y10; ly = i11 * y11; lz = i22 * y12   # noqa: E702
+    else:
+        lx = i00 * y10 + i01 * y11 + i02 * y12
+        ly = i10 * y10 + i11 * y11 + i12 * y12
+        lz = i20 * y10 + i21 * y11 + i22 * y12
     gx = tx - y11 * lz + y12 * ly
     gy = ty - y12 * lx + y10 * lz
     gz = tz - y10 * ly + y11 * lx
@@ -482,9 +502,12 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     k3_7 = 0.5 * (y6 * y10 + y8 * y12 - y9 * y11)
     k3_8 = 0.5 * (y6 * y11 - y7 * y12 + y9 * y10)
     k3_9 = 0.5 * (y6 * y12 + y7 * y11 - y8 * y10)
-    k3_10 = j00 * gx + j01 * gy + j02 * gz
-    k3_11 = j10 * gx + j11 * gy + j12 * gz
-    k3_12 = j20 * gx + j21 * gy + j22 * gz
+    if diag:
+        k3_10 = j00 * gx; k3_11 = j11 * gy; k3_12 = j22 * gz   # noqa: E702
+    else:
+        k3_10 = j00 * gx + j01 * gy + j02 * gz
+        k3_11 = j10 * gx + j11 * gy + j12 * gz
+        k3_12 = j20 * gx + j21 * gy + j22 * gz
     # k4 = F(t + h, y + k3), eq (93)
     y0 = x0 + h * k3_0; y1 = x1 + h * k3_1; y2 = x2 + h * k3_2; y3 = x3 + h * k3_3
     y4 = x4 + h * k3_4; y5 = x5 + h * k3_5; y6 = x6 + h * k3_6; y7 = x7 + h * k3_7
@@ -494,9 +517,12 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     y6 *= n; y7 *= n; y8 *= n; y9 *= n   # noqa: E702
     (fx, fy, fz), (tx, ty, tz) = loads(
         t + h, (y0, y1, y2, y3, y4, y5, y6, y7, y8, y9, y10, y11, y12))
-    lx = i00 * y10 + i01 * y11 + i02 * y12
-    ly = i10 * y10 + i11 * y11 + i12 * y12
-    lz = i20 * y10 + i21 * y11 + i22 * y12
+    if diag:
+        lx = i00 * y10; ly = i11 * y11; lz = i22 * y12   # noqa: E702
+    else:
+        lx = i00 * y10 + i01 * y11 + i02 * y12
+        ly = i10 * y10 + i11 * y11 + i12 * y12
+        lz = i20 * y10 + i21 * y11 + i22 * y12
     gx = tx - y11 * lz + y12 * ly
     gy = ty - y12 * lx + y10 * lz
     gz = tz - y10 * ly + y11 * lx
@@ -514,9 +540,12 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
     k4_7 = 0.5 * (y6 * y10 + y8 * y12 - y9 * y11)
     k4_8 = 0.5 * (y6 * y11 - y7 * y12 + y9 * y10)
     k4_9 = 0.5 * (y6 * y12 + y7 * y11 - y8 * y10)
-    k4_10 = j00 * gx + j01 * gy + j02 * gz
-    k4_11 = j10 * gx + j11 * gy + j12 * gz
-    k4_12 = j20 * gx + j21 * gy + j22 * gz
+    if diag:
+        k4_10 = j00 * gx; k4_11 = j11 * gy; k4_12 = j22 * gz   # noqa: E702
+    else:
+        k4_10 = j00 * gx + j01 * gy + j02 * gz
+        k4_11 = j10 * gx + j11 * gy + j12 * gz
+        k4_12 = j20 * gx + j21 * gy + j22 * gz
     # y + h/6 (k1 + 2 k2 + 2 k3 + k4), eq (89) with the classic weights; then normalise q.
     h6 = h / 6.0
     y0 = x0 + h6 * (k1_0 + 2.0 * (k2_0 + k3_0) + k4_0)
