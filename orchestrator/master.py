@@ -545,13 +545,8 @@ class Master:
             else:
                 levels = self._gs_levels
             for post, local, remotes in levels:
-                for (name, sl, index, plan, conversions, n_in, in_buf, *_) in post:
-                    if n_in:                         # the worker sets, steps and gets
-                        values = [lists[j][i] for j, i in plan]
-                        for di, k, o in conversions:
-                            values[di] = k * values[di] + o
-                        in_buf[:n_in] = values
-                    sl.fmu.post_step(t, h)
+                if post:
+                    self._post(post, t, h)
                 for (name, sl, index, plan, conversions, n_in, in_buf, in_vr, c_in, n_out, out_vr,
                      c_out, out_buf) in local:
                     comp = sl._comp
@@ -616,16 +611,22 @@ class Master:
         holds, nothing is to be recorded or saved at this time).  False: nothing to start."""
         if self._ahead or not self._ahead_plan:
             return False
-        lists, t, h = self._out_lists, self.time, self.step_size
-        for (name, sl, index, plan, conversions, n_in, in_buf, *_) in self._ahead_plan:
+        self._post(self._ahead_plan, self.time, self.step_size)
+        self._ahead = True
+        return True
+
+    def _post(self, entries, t: float, h: float) -> None:
+        """Start the step from ``t`` of the remote components of ``entries`` (_gs_plan tuples):
+        their per-step inputs into the shared input buffer, then the command; the worker sets,
+        steps and gets."""
+        lists = self._out_lists
+        for (name, sl, index, plan, conversions, n_in, in_buf, *_) in entries:
             if n_in:
                 values = [lists[j][i] for j, i in plan]
                 for di, k, o in conversions:
                     values[di] = k * values[di] + o
                 in_buf[:n_in] = values
             sl.fmu.post_step(t, h)
-        self._ahead = True
-        return True
 
     @property
     def ahead(self) -> bool:
