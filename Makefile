@@ -1,6 +1,11 @@
 # The two set-up commands of the README are `make demo` and `make test`: each creates .venv/
 # (if missing), installs the pinned dependencies of requirements.lock into it, then works.
-PYTHON ?= python3
+# The interpreter the venv is made from: Debian's /usr/bin/python3.11 where it is installed with
+# its venv module, else the first python3 on PATH; `make PYTHON=...` chooses another.  Debian's is
+# linked statically and built with PGO and LTO: the FMUs' physics runs about 15 % faster under it
+# than under a plain shared build such as pyenv's (bench/interpreter_bench.py, docs/performance.md).
+# An existing .venv is kept: remove it (rm -rf .venv) to make it anew with another interpreter.
+PYTHON ?= $(shell /usr/bin/python3.11 -c 'import ensurepip, venv' >/dev/null 2>&1 && echo /usr/bin/python3.11 || echo python3)
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
