@@ -492,6 +492,36 @@ def test_compiled_value_transfer_matches_pythonfmu_generic_access(tmp_path):
     assert Fmi2Slave.get_real(slave, [inputs[0], mass]) == [1.5, 3.0]
 
 
+def test_whole_vectors_in_component_order_move_as_one(tmp_path):
+    """A whole vector listed in the order of its components (what hosts connect) is compiled
+    as one ``*d[name]`` / ``d[name] = v[k:k + 3]``; partial, reversed and interleaved vectors
+    value by value.  Truth: pythonfmu's generic per-variable access, for the getter, the
+    checked setter (``set_real``) and the shim's fast setter (``_fast_setter``, values not
+    cast), with the values landing as floats in lists of the vector's length."""
+    from pythonfmu import Fmi2Slave
+    slave = _initialised_python_oscillator(tmp_path)
+    slave.do_step(0.0, H)
+    vrs = {v.name: v.value_reference for v in slave.vars.values()}
+    r, v, F = ([vrs[f"{n}.{c}"] for c in "xyz"] for n in ("r", "v", "F"))
+    e = vrs["energy"]
+    for picks in (r + v, [e] + v + r, r[:2] + v, r[::-1], [r[0], v[0], r[1], v[1], r[2], v[2]],
+                  r + r, F + [e] + r, [e]):
+        got = slave.get_real(picks)
+        assert got == Fmi2Slave.get_real(slave, picks) and all(type(x) is float for x in got)
+    for k, picks in enumerate((F, F[::-1], F[:2], [F[2]] + F[:2])):
+        values = [0.25 * k + j for j in range(len(picks))]
+        slave.set_real(picks, [int(x) if x == int(x) else x for x in values])    # cast to float
+        assert Fmi2Slave.get_real(slave, picks) == values
+        assert type(slave.F) is list and len(slave.F) == 3 and all(type(x) is float for x in slave.F)
+        fast = slave._fast_setter(picks)
+        fast([x + 1.0 for x in values])
+        assert Fmi2Slave.get_real(slave, picks) == [x + 1.0 for x in values]
+        assert type(slave.F) is list and len(slave.F) == 3
+    getter = slave._compile_transfer(tuple(r + v), slave._vr_get, setter=False)
+    assert "*d['r'], *d['v']" in getter.source
+    assert "d['F'] = v[0:3]" in slave._compile_transfer(tuple(F), slave._vr_set_input, True, False).source
+
+
 # ------------------------------------------------------------------------------- state
 def _drive(s, t0, n, log):
     """n steps from t0 with time-varying inputs; append (r, v) after each step to log."""

@@ -536,21 +536,53 @@ class FmuSlave(Fmi2Slave):
         """A function moving the values of the value references ``vrs`` between the slave's
         attributes and a list, compiled once per list a host uses (hosts repeat the same list
         at every step; a list comprehension over the table costs ~3x more per value):
-        ``getter(d) -> [d['r_N'][0], d['mass'], ...]`` or ``setter(d, v)`` storing
+        ``getter(d) -> [*d['r_N'], d['mass'], d['v_N'][2], ...]`` or ``setter(d, v)`` storing
         ``float(v[k])`` (``v[k]`` itself with ``cast=False``: the values are floats already);
-        every value reference must be in ``table``."""
+        every value reference must be in ``table``.
+
+        A whole vector asked for in the order of its components (``r_N.x``, ``r_N.y``,
+        ``r_N.z``: what hosts connect) moves as one: ``*d['r_N']`` in a getter, a new list
+        ``d['r_N'] = v[k:k + 3]`` in a setter (the same float objects as the value-by-value
+        code, in one operation instead of three)."""
+        n_components: dict = {}
+        for attribute, index in table.values():
+            if index >= 0:
+                n_components[attribute] = n_components.get(attribute, 0) + 1
+        runs = []                      # (attribute, index or None for the whole vector, k)
+        k, n = 0, len(vrs)
+        while k < n:
+            attribute, index = table[vrs[k]]
+            m = n_components.get(attribute, 0)
+            if (index == 0 and k + m <= n
+                    and all(table[vrs[k + j]] == (attribute, j) for j in range(m))):
+                runs.append((attribute, None, k, m))
+                k += m
+            else:
+                runs.append((attribute, index, k, 1))
+                k += 1
         # the names are the slave's own attribute names; repr() quotes them safely
-        items = [f"d[{table[vr][0]!r}]" + ("" if table[vr][1] < 0 else f"[{table[vr][1]}]")
-                 for vr in vrs]
         if setter:
             value = "float(v[{}])" if cast else "v[{}]"
-            body = "".join(f"\n    {it} = {value.format(k)}" for k, it in enumerate(items)) or "\n    pass"
+            lines = []
+            for attribute, index, k, m in runs:
+                if index is None:
+                    rhs = (f"v[{k}:{k + m}]" if not cast
+                           else "[" + ", ".join(value.format(k + j) for j in range(m)) + "]")
+                    lines.append(f"d[{attribute!r}] = {rhs}")
+                else:
+                    target = f"d[{attribute!r}]" + ("" if index < 0 else f"[{index}]")
+                    lines.append(f"{target} = {value.format(k)}")
+            body = "".join(f"\n    {line}" for line in lines) or "\n    pass"
             source = f"def transfer(d, v):{body}"
         else:
+            items = [f"*d[{a!r}]" if i is None else f"d[{a!r}]" + ("" if i < 0 else f"[{i}]")
+                     for a, i, _, _ in runs]
             source = f"def transfer(d):\n    return [{', '.join(items)}]"
         namespace: dict = {}
         exec(compile(source, f"<{cls.__name__} value transfer>", "exec"), {"float": float}, namespace)
-        return namespace["transfer"]
+        transfer = namespace["transfer"]
+        transfer.source = source        # for reading (tests, debugging)
+        return transfer
 
     def _compiled(self, vrs: tuple, setter: bool):
         """:meth:`_compile_transfer` for this slave, cached; a setter also carries ``ranges``, the
