@@ -78,7 +78,7 @@ print(json.dumps(out))
 def default_pythons() -> list[str]:
     """``sys.executable`` first, then the other CPython 3.11 builds found on this machine."""
     found = [sys.executable]
-    candidates = ["/usr/bin/python3.11", str(Path.home() / ".pyenv/versions/3.11.7/bin/python3.11")]
+    candidates = ["/usr/bin/python3.11", "/usr/local/bin/python3.11"]
     candidates += sorted(str(p) for p in Path.home().glob(".pyenv/versions/3.11*/bin/python3.11"))
     seen = {os.path.realpath(sys.executable)}
     for c in candidates:

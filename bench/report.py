@@ -27,6 +27,8 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 BENCHES = [  # (heading, script and options, extra options for --quick)
     ("Physics core (`bench/core_bench.py`)", ["core_bench.py"], []),
+    ("The interpreter's build (`bench/interpreter_bench.py`)", ["interpreter_bench.py"],
+     ["--steps", "500", "--rounds", "1"]),
     ("FMI layer per FMU (`bench/fmu_bench.py`)", ["fmu_bench.py", "--no-shim-probe"], ["--steps", "100", "--repeats", "2"]),
     ("1. Cases: µs per macro step, real-time factor, breakdown (`bench/cases_bench.py`)",
      ["cases_bench.py"], ["--quick"]),
