@@ -85,6 +85,28 @@ def lean_gc(young_threshold: int = 100_000):
         gc.unfreeze()
 
 
+def compile_gather(plan):
+    """``gather(lists) -> values``: input ``k`` of a component is ``lists[j][i]`` for
+    ``plan[k] = (j, i)`` (the output list of component ``j``, entry ``i``), as one generated
+    list display, so that the hot loop does not iterate over the plan.  A run of consecutive
+    entries of one source (a vector connected component by component, ``r.x, r.y, r.z``) is
+    one slice, ``*lists[j][i:i + m]``: the same float objects, fewer operations."""
+    items, k = [], 0
+    while k < len(plan):
+        j, i = plan[k]
+        m = 1
+        while k + m < len(plan) and plan[k + m] == (j, i + m):
+            m += 1
+        items.append(f"*L[{j}][{i}:{i + m}]" if m > 1 else f"L[{j}][{i}]")
+        k += m
+    source = f"def gather(L):\n    return [{', '.join(items)}]"
+    namespace: dict = {}
+    exec(compile(source, "<master input gather>", "exec"), {}, namespace)
+    gather = namespace["gather"]
+    gather.source = source
+    return gather
+
+
 class _Slave:
     """One FMU instance with preallocated transfer buffers."""
 
@@ -421,11 +443,12 @@ class Master:
                     sl.conversions.append((r.dst_i, r.factor, r.offset))
             sl.plan = plan
             sl.plan_step = plan[:sl.n_in_step]
+            sl.gather_step = compile_gather(sl.plan_step)
             sl.conversions_step = [cv for cv in sl.conversions if cv[0] < sl.n_in_step]
         self._out_lists = [[0.0] * sl.n_out for sl in self.slaves.values()]
         # the per-step work of a Gauss-Seidel step, per slave in step order, as one tuple: the
         # hot loop of do_step reads it instead of calling _write / _read (same operations)
-        self._gs_plan = [(name, sl, sl.index, sl.plan_step, sl.conversions_step, sl.n_in_step,
+        self._gs_plan = [(name, sl, sl.index, sl.gather_step, sl.conversions_step, sl.n_in_step,
                           sl.in_buf, sl.in_vr, sl.c_in_step, sl.n_out_step, sl.out_vr, sl.c_out_step,
                           sl.out_buf) for name, sl in ((n, self.slaves[n]) for n in self.order)]
         # the same cut into levels (remote components to post, local ones, remote ones to
@@ -547,11 +570,11 @@ class Master:
             for post, local, remotes in levels:
                 if post:
                     self._post(post, t, h)
-                for (name, sl, index, plan, conversions, n_in, in_buf, in_vr, c_in, n_out, out_vr,
+                for (name, sl, index, gather, conversions, n_in, in_buf, in_vr, c_in, n_out, out_vr,
                      c_out, out_buf) in local:
                     comp = sl._comp
                     if n_in:
-                        values = [lists[j][i] for j, i in plan]
+                        values = gather(lists)
                         for di, k, o in conversions:
                             values[di] = k * values[di] + o
                         in_buf[:n_in] = values
@@ -573,7 +596,7 @@ class Master:
                                     if not math.isfinite(v):
                                         raise NonFiniteOutput(name, sl.outputs[i], t1, v)
                         lists[index] = values
-                for (name, sl, index, plan, conversions, n_in, in_buf, in_vr, c_in, n_out, out_vr,
+                for (name, sl, index, gather, conversions, n_in, in_buf, in_vr, c_in, n_out, out_vr,
                      c_out, out_buf) in remotes:
                     try:
                         status, failed = sl.fmu.wait()
@@ -620,9 +643,9 @@ class Master:
         their per-step inputs into the shared input buffer, then the command; the worker sets,
         steps and gets."""
         lists = self._out_lists
-        for (name, sl, index, plan, conversions, n_in, in_buf, *_) in entries:
+        for (name, sl, index, gather, conversions, n_in, in_buf, *_) in entries:
             if n_in:
-                values = [lists[j][i] for j, i in plan]
+                values = gather(lists)
                 for di, k, o in conversions:
                     values[di] = k * values[di] + o
                 in_buf[:n_in] = values

@@ -124,6 +124,29 @@ def test_suppress_unit_conversion(fmus, tmp_path):
     np.testing.assert_allclose(column(names, data, "g3.y")[-1], G2_Y + 1.0, rtol=1e-12)
 
 
+def test_compiled_input_gather_matches_the_plan():
+    """The master gathers a component's inputs with one generated list display per component
+    (runs of one source's consecutive outputs as slices).  Truth: the plan read entry by entry,
+    ``[lists[j][i] for j, i in plan]``, on random plans with runs, repeats, reversals and
+    single entries, and the empty plan; the same float objects, not only equal values."""
+    import random
+    from orchestrator.master import compile_gather
+    rng = random.Random(11)
+    lists = [[float(100 * j + i) + 0.5 for i in range(30)] for j in range(4)]
+    plans = [[], [(1, 4)], [(0, 0), (0, 1), (0, 2)], [(2, 5), (2, 4), (2, 3)], [(3, 0), (3, 0)]]
+    for _ in range(200):
+        plan = []
+        while len(plan) < rng.randint(1, 40):
+            j, i = rng.randrange(4), rng.randrange(30)
+            plan += [(j, k) for k in range(i, min(30, i + rng.choice((1, 1, 2, 3, 6))))]
+        plans.append(plan)
+    for plan in plans:
+        got = compile_gather(plan)(lists)
+        want = [lists[j][i] for j, i in plan]
+        assert got == want and all(a is b for a, b in zip(got, want)), compile_gather(plan).source
+    assert compile_gather([(1, 6), (1, 7), (1, 8), (2, 0)]).source.endswith("[*L[1][6:9], L[2][0]]")
+
+
 @pytest.mark.parametrize("frm, to, factor, offset", [
     ("km", "m", 1000.0, 0.0),
     ("m", "km", 1e-3, 0.0),
