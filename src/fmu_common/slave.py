@@ -565,7 +565,7 @@ class FmuSlave(Fmi2Slave):
             value = "float(v[{}])" if cast else "v[{}]"
             lines = []
             for attribute, index, k, m in runs:
-                if index is None:
+                if index is None:      # a list either way (the shim passes a list of floats)
                     rhs = (f"v[{k}:{k + m}]" if not cast
                            else "[" + ", ".join(value.format(k + j) for j in range(m)) + "]")
                     lines.append(f"d[{attribute!r}] = {rhs}")
