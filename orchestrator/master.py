@@ -442,8 +442,8 @@ class Master:
                 if r.factor != 1.0 or r.offset != 0.0:
                     sl.conversions.append((r.dst_i, r.factor, r.offset))
             sl.plan = plan
-            sl.plan_step = plan[:sl.n_in_step]
-            sl.gather_step = compile_gather(sl.plan_step)
+            sl.gather = compile_gather(plan)
+            sl.gather_step = compile_gather(plan[:sl.n_in_step])
             sl.conversions_step = [cv for cv in sl.conversions if cv[0] < sl.n_in_step]
         self._out_lists = [[0.0] * sl.n_out for sl in self.slaves.values()]
         # the per-step work of a Gauss-Seidel step, per slave in step order, as one tuple: the
@@ -544,7 +544,7 @@ class Master:
         n = sl.n_in if every else sl.n_in_step
         if n:
             lists = self._out_lists
-            values = [lists[j][i] for j, i in (sl.plan if every else sl.plan_step)]
+            values = (sl.gather if every else sl.gather_step)(lists)
             for di, k, o in (sl.conversions if every else sl.conversions_step):
                 values[di] = k * values[di] + o    # unit conversions and linear transformations
             sl.in_buf[:n] = values
