@@ -7,9 +7,9 @@ Frames
 ------
 The magnetic tensor is a constant property of the target expressed in target body axes (T).  The
 field ``B``, its Jacobian ``Lambda``, the relative rate and the relative position are naturally
-known in the inertial frame (N).  The hot path :func:`eddy_interaction` evaluates the eddy source
+known in the inertial frame (N).  :func:`induced_moment_body` (and :func:`eddy_interaction`) take the eddy source
 :math:`\\vec\\Omega = \\vec\\omega \\times \\vec B` in N (a cross product is frame-covariant under proper
-rotations), rotates only that one vector into T, applies the tensor there, and rotates the moment
+rotations), rotate only that one vector into T, apply the tensor there, and rotate the moment
 back to N: two 3x3 rotations, against four matrix products for :math:`M_N = C_{NT} M_T C_{NT}^T`.
 
 Relative rate
@@ -38,12 +38,13 @@ from math import pi, sin, sqrt
 from eddybrake.checks import (finite_matrix3, finite_vector, nonzero_vector, symmetric3,
                               symmetric_psd, unit_quaternion)
 from eddybrake.coil import MU0
-from eddybrake.vec import Mat3, Quat, Vec3, quat_rotate
+from eddybrake.vec import Mat3, Quat, Vec3, cross, mat_t_vec, mat_vec, quat_rotate, quat_to_dcm
 
 __all__ = [
     "MU0",
     "effective_tensor", "sphere_tensor",
-    "eddy_source", "induced_moment", "eddy_torque", "eddy_force", "chaser_reactions",
+    "eddy_source", "induced_moment", "induced_moment_body", "moment_torque", "moment_force",
+    "eddy_torque", "eddy_force", "chaser_reactions",
     "eddy_interaction", "relative_rate_N", "earth_field_eddy_torque",
     "dipole_dipole_force",
     "torque_ct_2d", "force_ct_2d", "force_tc_2d", "torque_tc_2d",
@@ -153,15 +154,74 @@ def induced_moment(M_eff: Mat3, omega: Vec3, B: Vec3) -> Vec3:
     Vec3
         Moment [A m^2] (S m^4 times T/s).
     """
-    ox, oy, oz = omega
-    bx, by, bz = B
-    sx = oy * bz - oz * by
-    sy = oz * bx - ox * bz
-    sz = ox * by - oy * bx
-    r0, r1, r2 = M_eff
-    return (r0[0] * sx + r0[1] * sy + r0[2] * sz,
-            r1[0] * sx + r1[1] * sy + r1[2] * sz,
-            r2[0] * sx + r2[1] * sy + r2[2] * sz)
+    return mat_vec(M_eff, eddy_source(omega, B))
+
+
+def induced_moment_body(M_eff_B: Mat3, C_NB: Mat3, Omega_N: Vec3) -> Vec3:
+    """Induced moment with the tensor in body axes, seed 000 eqs (3), (5).
+
+    .. math:: \\vec m_N = C_{NB}\\, \\mathbf M_{eff,B}\\, C_{NB}^T \\vec\\Omega_N
+
+    The source :math:`\\vec\\Omega` (:func:`eddy_source`, any superposition of sources: the
+    eddy currents are linear in it) is rotated into the body axes, the tensor applied there and
+    the moment rotated back: two matrix-vector products instead of the four of
+    :math:`M_N = C_{NB} M_B C_{NB}^T`.
+
+    Parameters
+    ----------
+    M_eff_B : Mat3
+        Effective magnetic tensor in body axes [S m^4].
+    C_NB : Mat3
+        ``dcm_NB`` (body -> N components), e.g. ``vec.quat_to_dcm(q_BN)``.
+    Omega_N : Vec3
+        Eddy source in N [T/s].
+
+    Returns
+    -------
+    Vec3
+        Moment [A m^2], N components.
+    """
+    return mat_vec(C_NB, mat_vec(M_eff_B, mat_t_vec(C_NB, Omega_N)))
+
+
+def moment_torque(m: Vec3, B: Vec3) -> Vec3:
+    """Torque on the induced moment, seed 000 eq (6) (and seed 001 eq 50).
+
+    .. math:: \\vec T = \\vec m \\times \\vec B
+
+    Parameters
+    ----------
+    m : Vec3
+        Induced moment [A m^2] (:func:`induced_moment`, :func:`induced_moment_body`).
+    B : Vec3
+        Field at the centre of mass [T], same frame.
+
+    Returns
+    -------
+    Vec3
+        Torque about the centre of mass [N m].
+    """
+    return cross(m, B)
+
+
+def moment_force(Lambda: Mat3, m: Vec3) -> Vec3:
+    """Force on the induced moment, seed 000 eq (7).
+
+    .. math:: \\vec F = \\mathbf\\Lambda\\, \\vec m
+
+    Parameters
+    ----------
+    Lambda : Mat3
+        Field Jacobian at the centre of mass, ``Lambda[i][j] = dB_i/dx_j`` [T/m].
+    m : Vec3
+        Induced moment [A m^2], same frame.
+
+    Returns
+    -------
+    Vec3
+        Force on the centre of mass [N].
+    """
+    return mat_vec(Lambda, m)
 
 
 def eddy_torque(M_eff: Mat3, omega: Vec3, B: Vec3) -> Vec3:
@@ -186,9 +246,7 @@ def eddy_torque(M_eff: Mat3, omega: Vec3, B: Vec3) -> Vec3:
     Vec3
         Torque on the target [N m].
     """
-    mx, my, mz = induced_moment(M_eff, omega, B)
-    bx, by, bz = B
-    return (my * bz - mz * by, mz * bx - mx * bz, mx * by - my * bx)
+    return moment_torque(induced_moment(M_eff, omega, B), B)
 
 
 def eddy_force(M_eff: Mat3, omega: Vec3, B: Vec3, Lambda: Mat3) -> Vec3:
@@ -212,11 +270,7 @@ def eddy_force(M_eff: Mat3, omega: Vec3, B: Vec3, Lambda: Mat3) -> Vec3:
     Vec3
         Force on the target [N].
     """
-    mx, my, mz = induced_moment(M_eff, omega, B)
-    r0, r1, r2 = Lambda
-    return (r0[0] * mx + r0[1] * my + r0[2] * mz,
-            r1[0] * mx + r1[1] * my + r1[2] * mz,
-            r2[0] * mx + r2[1] * my + r2[2] * mz)
+    return moment_force(Lambda, induced_moment(M_eff, omega, B))
 
 
 def chaser_reactions(F_ct: Vec3, T_ct: Vec3, r: Vec3) -> tuple[Vec3, Vec3]:
@@ -248,7 +302,7 @@ def chaser_reactions(F_ct: Vec3, T_ct: Vec3, r: Vec3) -> tuple[Vec3, Vec3]:
              -T_ct[2] - (rx * fy - ry * fx)))
 
 
-# --- hot path ---------------------------------------------------------------------------------
+# --- seed 000 eqs (3), (5)-(9) in one call ---------------------------------------------------
 
 def eddy_interaction(M_eff_T: Mat3, q_TN: Quat, omega_rel_N: Vec3, B_N: Vec3, Lambda_N: Mat3,
                      r_N: Vec3) -> tuple[Vec3, Vec3, Vec3, Vec3]:
@@ -287,42 +341,9 @@ def eddy_interaction(M_eff_T: Mat3, q_TN: Quat, omega_rel_N: Vec3, B_N: Vec3, La
         ``(F_ct_N, T_ct_N, F_tc_N, T_tc_N)``: force [N] and torque [N m] on the target (about its
         centre of mass) and on the chaser (about its centre of mass), all in N components.
     """
-    w, x, y, z = q_TN
-    # dcm_NT (T -> N), as vec.quat_to_dcm, inlined
-    xx = x * x; yy = y * y; zz = z * z
-    xy = x * y; xz = x * z; yz = y * z
-    wx = w * x; wy = w * y; wz = w * z
-    a00 = 1.0 - 2.0 * (yy + zz); a01 = 2.0 * (xy - wz); a02 = 2.0 * (xz + wy)
-    a10 = 2.0 * (xy + wz); a11 = 1.0 - 2.0 * (xx + zz); a12 = 2.0 * (yz - wx)
-    a20 = 2.0 * (xz - wy); a21 = 2.0 * (yz + wx); a22 = 1.0 - 2.0 * (xx + yy)
-    ox, oy, oz = omega_rel_N
-    bx, by, bz = B_N
-    # Omega in N, then in T
-    sx = oy * bz - oz * by
-    sy = oz * bx - ox * bz
-    sz = ox * by - oy * bx
-    tx = a00 * sx + a10 * sy + a20 * sz
-    ty = a01 * sx + a11 * sy + a21 * sz
-    tz = a02 * sx + a12 * sy + a22 * sz
-    # moment in T, then in N
-    r0, r1, r2 = M_eff_T
-    ux = r0[0] * tx + r0[1] * ty + r0[2] * tz
-    uy = r1[0] * tx + r1[1] * ty + r1[2] * tz
-    uz = r2[0] * tx + r2[1] * ty + r2[2] * tz
-    mx = a00 * ux + a01 * uy + a02 * uz
-    my = a10 * ux + a11 * uy + a12 * uz
-    mz = a20 * ux + a21 * uy + a22 * uz
-    # torque and force on the target
-    Tx = my * bz - mz * by
-    Ty = mz * bx - mx * bz
-    Tz = mx * by - my * bx
-    l0, l1, l2 = Lambda_N
-    Fx = l0[0] * mx + l0[1] * my + l0[2] * mz
-    Fy = l1[0] * mx + l1[1] * my + l1[2] * mz
-    Fz = l2[0] * mx + l2[1] * my + l2[2] * mz
-    rx, ry, rz = r_N
-    return ((Fx, Fy, Fz), (Tx, Ty, Tz), (-Fx, -Fy, -Fz),
-            (-Tx - (ry * Fz - rz * Fy), -Ty - (rz * Fx - rx * Fz), -Tz - (rx * Fy - ry * Fx)))
+    m = induced_moment_body(M_eff_T, quat_to_dcm(q_TN), eddy_source(omega_rel_N, B_N))
+    F_ct, T_ct = moment_force(Lambda_N, m), moment_torque(m, B_N)
+    return (F_ct, T_ct) + chaser_reactions(F_ct, T_ct, r_N)
 
 
 def relative_rate_N(q_TN: Quat, omega_TN_T: Vec3, q_CN: Quat, omega_CN_C: Vec3) -> Vec3:
@@ -379,13 +400,7 @@ def earth_field_eddy_torque(M_eff: Mat3, omega: Vec3, B: Vec3,
     Vec3
         Torque [N m], same frame.
     """
-    sx, sy, sz = eddy_source(omega, B, dB_dt)
-    r0, r1, r2 = M_eff
-    mx = r0[0] * sx + r0[1] * sy + r0[2] * sz
-    my = r1[0] * sx + r1[1] * sy + r1[2] * sz
-    mz = r2[0] * sx + r2[1] * sy + r2[2] * sz
-    bx, by, bz = B
-    return (my * bz - mz * by, mz * bx - mx * bz, mx * by - my * bx)
+    return moment_torque(mat_vec(M_eff, eddy_source(omega, B, dB_dt)), B)
 
 
 # --- dipole approximation ------------------------------------------------------------------

@@ -30,7 +30,7 @@ from math import cos, sin, sqrt
 from eddybrake.checks import nonzero_vector
 from eddybrake.energy import dcm_NO, dcm_OT_euler132
 from eddybrake.rigid_body import validate_inertia
-from eddybrake.vec import Mat3, Quat, Vec3
+from eddybrake.vec import Mat3, Quat, Vec3, quat_rotate_inv
 
 __all__ = [
     "gravity_gradient_torque", "gravity_gradient_torque_N", "gravity_gradient_torque_euler132",
@@ -93,16 +93,7 @@ def gravity_gradient_torque_N(mu: float, r_BN_N: Vec3, q_BN: Quat, I_B: Mat3) ->
     Vec3
         Torque about the centre of mass, body axes [N m].
     """
-    w, x, y, z = q_BN
-    vx, vy, vz = r_BN_N
-    # v_B = dcm_NB^T v_N: rotate by the conjugate quaternion (vec.quat_rotate_inv, inlined)
-    tx = 2.0 * (-y * vz + z * vy)
-    ty = 2.0 * (-z * vx + x * vz)
-    tz = 2.0 * (-x * vy + y * vx)
-    r_B = (vx + w * tx - y * tz + z * ty,
-           vy + w * ty - z * tx + x * tz,
-           vz + w * tz - x * ty + y * tx)
-    return gravity_gradient_torque(mu, r_B, I_B)
+    return gravity_gradient_torque(mu, quat_rotate_inv(q_BN, r_BN_N), I_B)
 
 
 def gravity_gradient_torque_euler132(mu: float, R: float, I_xx: float, I_yy: float, I_zz: float,
