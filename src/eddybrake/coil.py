@@ -111,10 +111,15 @@ def elliptic_ke(m: float) -> tuple[float, float]:
 # exact loop, cylindrical kernels (normalised: lengths in units of the radius)
 # --------------------------------------------------------------------------------------------
 
-def _kernel_field(r: float, omr: float, z: float) -> tuple[float, float]:
-    """``(B_rho, B_z) * pi a / (mu0 N I)`` at ``rho = r a``, ``z = z a`` (caller checks the wire).
+def _kernel_all(r: float, omr: float, z: float) -> tuple[float, float, float, float, float]:
+    """Normalised field and derivatives at ``rho = r a``, ``z = z a``; docs/physics/coil.md (5)-(9).
 
-    ``omr = 1 - r`` must be computed by the caller as ``(a - rho)/a`` (exact near the wire).
+    The one implementation of the loop field in cylindrical components (5)-(6) and of its
+    derivatives (7)-(9), all from the one AGM evaluation :func:`_cel_uv`.  Returns
+    ``(q, bz, d, bzz, brho)`` with ``q = B_rho/r``, ``d = dB_rho/dz = dB_z/dr``,
+    ``bzz = dB_z/dz``, ``brho = B_rho``; field in units ``mu0 N I/(pi a)``, derivatives in
+    ``mu0 N I/(pi a^2)``.  ``omr = 1 - r`` must be computed by the caller as ``(a - rho)/a``
+    (exact near the wire); the caller also keeps the point off the wire.
     """
     opr = 1.0 + r
     t = z * z
@@ -123,65 +128,13 @@ def _kernel_field(r: float, omr: float, z: float) -> tuple[float, float]:
     al = sqrt(a2)
     be = sqrt(b2)
     u, v = _cel_uv(al / be)
-    if r <= 1.0:
-        sz = opr * al + omr * be
-    else:
-        sz = 4.0 * r * t / (opr * al - omr * be)
-    ib3 = 1.0 / (b2 * be)
-    brho = 4.0 * r * z * ib3 * (u / a2 + 2.0 * v / (al * (al + be)))
-    bz = 2.0 * ib3 * ((omr * opr + t) * u / a2 + sz * v / al)
-    return brho, bz
-
-
-def _kernel_all(r: float, omr: float, z: float) -> tuple[float, float, float, float, float]:
-    """Normalised field and derivatives at ``rho = r a``, ``z = z a``; docs/physics/coil.md (5)-(9).
-
-    Returns ``(q, bz, d, bzz, brho)`` with ``q = B_rho/r``, ``d = dB_rho/dz = dB_z/dr``,
-    ``bzz = dB_z/dz``, ``brho = B_rho``; field in units ``mu0 N I/(pi a)``, derivatives in
-    ``mu0 N I/(pi a^2)``.  ``omr = (a - rho)/a`` as in :func:`_kernel_field`.
-    """
-    opr = 1.0 + r
-    t = z * z
-    a2 = omr * omr + t
-    b2 = opr * opr + t
-    al = sqrt(a2)
-    be = sqrt(b2)
-    # u, v = _cel_uv(al / be), written out (hot path: four calls per target step).  Its first
-    # Bartky step from (cu, su, cv, sv) = (1, 0, 0, 1) is exact in closed form (cu + su/p = 1,
-    # su + cu g = g, cv + sv/p = 1/p, sv + cv g = 1), so it is unrolled; the iteration count and
-    # every operation on a non-trivial value are those of _cel_uv.
-    kc = al / be
-    p = 1.0 + kc
-    em = p
-    if abs(1.0 - kc) > _CEL_TOL:       # _cel_uv's test with g = 1, qc = kc
-        qc = 2.0 * sqrt(kc)
-        kk = em * qc
-        g = kk / p
-        cu, su, cv, sv = 1.0, 2.0 * g, 1.0 / p, 2.0
-        p += g
-        g = em
-        em += qc
-        while abs(g - qc) > g * _CEL_TOL:
-            qc = 2.0 * sqrt(kk)
-            kk = em * qc
-            g = kk / p
-            cu, su = cu + su / p, 2.0 * (su + cu * g)
-            cv, sv = cv + sv / p, 2.0 * (sv + cv * g)
-            p += g
-            g = em
-            em += qc
-    else:
-        cu, su, cv, sv = 1.0, 0.0, 0.0, 1.0
-    f = _HALF_PI / (em * (em + p))
-    u = f * (su + cu * em)
-    v = f * (sv + cv * em)
     w = -omr * opr                     # r^2 - 1, accurate near the wire
     ww = w * w
     ia2 = 1.0 / a2
     ib2 = 1.0 / b2
     ib3 = ib2 / be
     ial = 1.0 / al
-    # field
+    # field, (5)-(6)
     if r <= 1.0:
         sz = opr * al + omr * be
     else:
@@ -233,19 +186,6 @@ def _check_coil(turns: float, current_A: float, radius_m: float) -> None:
         raise ValueError(f"radius_m must be a finite length > 0 m, got {radius_m!r}")
 
 
-def _check_cyl(turns: float, current_A: float, radius_m: float, rho_m: float, z_m: float) -> None:
-    """Checks of :func:`loop_field_cyl` and :func:`loop_field_cyl_derivatives`."""
-    _check_coil(turns, current_A, radius_m)
-    if not (rho_m >= 0.0 and isfinite(rho_m)):
-        raise ValueError(f"rho_m must be a finite distance >= 0 m, got {rho_m!r}")
-    if not isfinite(z_m):
-        raise ValueError(f"z_m must be finite [m], got {z_m!r}")
-    dr = rho_m - radius_m
-    if dr * dr + z_m * z_m < (_WIRE_TOL * radius_m) ** 2:
-        raise ValueError(f"(rho_m, z_m) = ({rho_m!r}, {z_m!r}) lies on the wire of the loop "
-                         f"(radius_m = {radius_m!r})")
-
-
 def _bad_vectors(**vectors: Vec3) -> ValueError:
     """Raise for the first non-finite vector (naming its component); else the overflow error."""
     for name, vec in vectors.items():
@@ -253,8 +193,38 @@ def _bad_vectors(**vectors: Vec3) -> ValueError:
     return ValueError(f"coordinates too large (overflow): {vectors!r}")
 
 
-def _pose(radius_m: float, centre_N: Vec3, axis_N: Vec3, point_N: Vec3):
-    """Axial coordinate, radial vector and radius of the point in the loop's frame."""
+# --------------------------------------------------------------------------------------------
+# one coil: its constants, the point's pose in its frame, field and Jacobian
+# --------------------------------------------------------------------------------------------
+
+def _loop_constants(turns: float, current_A: float, radius_m: float) -> tuple[float, ...]:
+    """The constants of one coil (after its checks), for :func:`_loop_field_and_jacobian`.
+
+    A plain tuple (fast to unpack), in the order of the C mirror's ``coil_loop`` struct
+    (csrc/coil_field.h, ``coil_loop_init``).
+    """
+    if not (turns > 0.0 and radius_m > 0.0 and isfinite(turns * radius_m * current_A)):
+        _check_coil(turns, current_A, radius_m)
+    nia = turns * current_A
+    ia = 1.0 / radius_m
+    c = MU0 * nia * ia / pi
+    wire = _WIRE_TOL * radius_m
+    a2 = radius_m * radius_m
+    return (turns, current_A, radius_m, ia,
+            c, c * ia,                         # c = mu0 N I/(pi a): field unit; c/a: gradient unit
+            wire * wire,                       # on the wire below this squared distance
+            _AXIS_TOL * radius_m,              # on the axis below this rho
+            _FAR_R2 * a2,                      # dipole beyond this squared distance
+            a2, 0.5 * MU0 * nia * a2)          # on the axis: B_z = 0.5 mu0 N I a^2 / (a^2 + z^2)^1.5
+
+
+def _pose(radius_m: float, wire2: float, centre_N: Vec3, axis_N: Vec3, point_N: Vec3):
+    """The point in the loop's cylindrical frame: ``(nx, ny, nz, z, ex, ey, ez, rho)``.
+
+    ``n`` the unit axis, ``z = (x - c).n``, ``(ex, ey, ez) = x - c - z n = rho e_rho`` (not
+    normalised), ``rho`` its length.  ``ValueError`` for non-finite input, a zero axis, or a
+    point closer to the wire than ``sqrt(wire2)`` (:func:`_loop_constants`).
+    """
     nx, ny, nz = axis_N
     dx = point_N[0] - centre_N[0]
     dy = point_N[1] - centre_N[1]
@@ -275,12 +245,63 @@ def _pose(radius_m: float, centre_N: Vec3, axis_N: Vec3, point_N: Vec3):
     ez = dz - z * nz
     rho = sqrt(ex * ex + ey * ey + ez * ez)
     dr = rho - radius_m
-    if dr * dr + z * z < (_WIRE_TOL * radius_m) ** 2:
+    if dr * dr + z * z < wire2:
         raise ValueError(
             f"point_N lies on the wire of the loop (distance to the wire must be >= "
             f"{_WIRE_TOL:g} * radius_m = {_WIRE_TOL * radius_m:g} m, got "
             f"{sqrt(dr * dr + z * z):g} m; point_N={point_N!r})")
     return nx, ny, nz, z, ex, ey, ez, rho
+
+
+def _loop_field_and_jacobian(k: tuple[float, ...], centre_N: Vec3, axis_N: Vec3,
+                             point_N: Vec3) -> tuple[Vec3, Mat3]:
+    """:func:`loop_field_and_jacobian` of the coil whose constants ``k`` are those of
+    :func:`_loop_constants`: the one implementation of the Cartesian field and Jacobian (11).
+
+    Mirrored operation for operation by ``coil_loop_field_and_jacobian`` (csrc/coil_field.h).
+    """
+    turns, current_A, radius_m, ia, c, cg, wire2, rho_axis, far2, a2, bz_axis = k
+    nx, ny, nz, z, ex, ey, ez, rho = _pose(radius_m, wire2, centre_N, axis_N, point_N)
+    if rho < rho_axis:                 # on the axis: closed forms (3), no e_rho
+        s = a2 + z * z
+        bz = bz_axis / (s * sqrt(s))
+        bzz = -3.0 * z * bz / s
+        q = -0.5 * bzz
+        cn = bzz - q
+        lxy = cn * nx * ny
+        lxz = cn * nx * nz
+        lyz = cn * ny * nz
+        return ((bz * nx, bz * ny, bz * nz),
+                ((q + cn * nx * nx, lxy, lxz),
+                 (lxy, q + cn * ny * ny, lyz),
+                 (lxz, lyz, q + cn * nz * nz)))
+    if rho * rho + z * z > far2:       # far away: the dipole (12)-(13)
+        return dipole_field_and_jacobian(loop_moment(turns, current_A, radius_m, (nx, ny, nz)),
+                                         (ex + z * nx, ey + z * ny, ez + z * nz))
+    q, bz, d, bzz, brho = _kernel_all(rho * ia, (radius_m - rho) * ia, z * ia)
+    irho = 1.0 / rho
+    ex *= irho
+    ey *= irho
+    ez *= irho
+    brho *= c
+    bz *= c
+    q *= cg
+    d *= cg
+    bzz *= cg
+    am = -(q + q + bzz)                # dB_rho/drho - B_rho/rho, by (10)
+    cn = bzz - q
+    # (11): Lambda_ij = q delta_ij + am e_i e_j + cn n_i n_j + d (e_i n_j + n_i e_j)
+    aex, aey, aez = am * ex, am * ey, am * ez
+    cnx, cny, cnz = cn * nx, cn * ny, cn * nz
+    dex, dey, dez = d * ex, d * ey, d * ez
+    lxx = q + aex * ex + cnx * nx + 2.0 * dex * nx
+    lyy = q + aey * ey + cny * ny + 2.0 * dey * ny
+    lzz = q + aez * ez + cnz * nz + 2.0 * dez * nz
+    lxy = aex * ey + cnx * ny + dex * ny + dey * nx
+    lxz = aex * ez + cnx * nz + dex * nz + dez * nx
+    lyz = aey * ez + cny * nz + dey * nz + dez * ny
+    return ((brho * ex + bz * nx, brho * ey + bz * ny, brho * ez + bz * nz),
+            ((lxx, lxy, lxz), (lxy, lyy, lyz), (lxz, lyz, lzz)))
 
 
 # --------------------------------------------------------------------------------------------
@@ -322,6 +343,23 @@ def loop_moment(turns: float, current_A: float, radius_m: float, axis_N: Vec3) -
     return (k * nx, k * ny, k * nz)
 
 
+def _cyl(turns: float, current_A: float, radius_m: float, rho_m: float,
+         z_m: float) -> tuple[tuple[float, ...], tuple[float, float, float, float, float]]:
+    """Checks of :func:`loop_field_cyl` and :func:`loop_field_cyl_derivatives`; the coil's
+    constants and :func:`_kernel_all` at the point."""
+    k = _loop_constants(turns, current_A, radius_m)
+    if not (rho_m >= 0.0 and isfinite(rho_m)):
+        raise ValueError(f"rho_m must be a finite distance >= 0 m, got {rho_m!r}")
+    if not isfinite(z_m):
+        raise ValueError(f"z_m must be finite [m], got {z_m!r}")
+    dr = rho_m - radius_m
+    if dr * dr + z_m * z_m < k[6]:
+        raise ValueError(f"(rho_m, z_m) = ({rho_m!r}, {z_m!r}) lies on the wire of the loop "
+                         f"(radius_m = {radius_m!r})")
+    ia = k[3]
+    return k, _kernel_all(rho_m * ia, (radius_m - rho_m) * ia, z_m * ia)
+
+
 def loop_field_cyl(turns: float, current_A: float, radius_m: float,
                    rho_m: float, z_m: float) -> tuple[float, float]:
     """Exact field of an N-turn circular current loop in its cylindrical coordinates.
@@ -336,8 +374,9 @@ def loop_field_cyl(turns: float, current_A: float, radius_m: float,
     ``beta^2 = (1+rho)^2 + z^2``, ``k^2 = 1 - alpha^2/beta^2`` (Simpson, Lane, Immer &
     Youngquist 2001, NASA NTRS 20010038494, cylindrical form).  Evaluated in the
     cancellation-free form ``c1 U + s1 V`` of :func:`_cel_uv` (Bulirsch 1969; same idea as
-    Ortner et al., Magnetism 3(1) 2023), so it is accurate to ~1e-15 relative on the axis,
-    far away and near the wire.  On the axis ``B_z = mu0 N I a^2 / (2 (a^2+z^2)^{3/2})``.
+    Ortner et al., Magnetism 3(1) 2023) by :func:`_kernel_all`, so it is accurate to ~1e-15
+    relative on the axis, far away and near the wire.  On the axis
+    ``B_z = mu0 N I a^2 / (2 (a^2+z^2)^{3/2})``.
 
     Parameters
     ----------
@@ -353,9 +392,8 @@ def loop_field_cyl(turns: float, current_A: float, radius_m: float,
     tuple of float
         ``(B_rho, B_z)`` [T]; ``B_phi = 0``.
     """
-    _check_cyl(turns, current_A, radius_m, rho_m, z_m)
-    c = MU0 * turns * current_A / (pi * radius_m)
-    brho, bz = _kernel_field(rho_m / radius_m, (radius_m - rho_m) / radius_m, z_m / radius_m)
+    k, (_, bz, _, _, brho) = _cyl(turns, current_A, radius_m, rho_m, z_m)
+    c = k[4]
     return c * brho, c * bz
 
 
@@ -385,11 +423,8 @@ def loop_field_cyl_derivatives(
     tuple of float
         ``(B_rho, B_z, B_rho/rho, dB_rho/dz, dB_z/dz)``: [T, T, T/m, T/m, T/m].
     """
-    _check_cyl(turns, current_A, radius_m, rho_m, z_m)
-    c = MU0 * turns * current_A / (pi * radius_m)
-    cg = c / radius_m
-    q, bz, d, bzz, brho = _kernel_all(rho_m / radius_m, (radius_m - rho_m) / radius_m,
-                                      z_m / radius_m)
+    k, (q, bz, d, bzz, brho) = _cyl(turns, current_A, radius_m, rho_m, z_m)
+    c, cg = k[4], k[5]
     return c * brho, c * bz, cg * q, cg * d, cg * bzz
 
 
@@ -404,7 +439,8 @@ def loop_field(turns: float, current_A: float, radius_m: float,
     with ``B_rho, B_z`` of :func:`loop_field_cyl` (Simpson et al. 2001).  Used for the
     coil of the chaser in place of the dipole of seed 000 eq (72), to which it tends as
     ``(a/r)^2``.  On the axis the closed form ``B = mu0 N I a^2/(2(a^2+z^2)^{3/2}) n`` is used;
-    beyond ``1e9 a`` the dipole (equal there to < 1e-17).
+    beyond ``1e9 a`` the dipole (equal there to < 1e-17).  The field part of
+    :func:`loop_field_and_jacobian` (one implementation; the Jacobian costs ~30 % more).
 
     Parameters
     ----------
@@ -432,24 +468,8 @@ def loop_field(turns: float, current_A: float, radius_m: float,
         Non-positive ``turns`` or ``radius_m``, zero ``axis_N``, non-finite input, point on
         the wire.
     """
-    if not (turns > 0.0 and radius_m > 0.0 and isfinite(turns * radius_m * current_A)):
-        _check_coil(turns, current_A, radius_m)
-    nx, ny, nz, z, ex, ey, ez, rho = _pose(radius_m, centre_N, axis_N, point_N)
-    nia = turns * current_A
-    if rho < _AXIS_TOL * radius_m:
-        a2 = radius_m * radius_m
-        s = a2 + z * z
-        bz = 0.5 * MU0 * nia * a2 / (s * sqrt(s))
-        return (bz * nx, bz * ny, bz * nz)
-    if rho * rho + z * z > _FAR_R2 * radius_m * radius_m:
-        m = nia * pi * radius_m * radius_m
-        return dipole_field((m * nx, m * ny, m * nz), (ex + z * nx, ey + z * ny, ez + z * nz))
-    ia = 1.0 / radius_m
-    brho, bz = _kernel_field(rho * ia, (radius_m - rho) * ia, z * ia)
-    c = MU0 * nia * ia / pi
-    k = c * brho / rho
-    bz *= c
-    return (k * ex + bz * nx, k * ey + bz * ny, k * ez + bz * nz)
+    return _loop_field_and_jacobian(_loop_constants(turns, current_A, radius_m), centre_N, axis_N,
+                                    point_N)[0]
 
 
 def loop_field_and_jacobian(turns: float, current_A: float, radius_m: float,
@@ -467,7 +487,8 @@ def loop_field_and_jacobian(turns: float, current_A: float, radius_m: float,
     with the cylindrical derivatives of :func:`loop_field_cyl_derivatives`.  This is the
     Jacobian tensor Lambda of seed 000 eq (7) (the MTT force ``F = Lambda M_eff (omega x B)``),
     symmetric and traceless by construction.  On the axis (``rho -> 0``) the
-    ``e_rho`` terms vanish and the closed forms are used.
+    ``e_rho`` terms vanish and the closed forms are used.  The body is
+    :func:`_loop_field_and_jacobian` with the coil's :func:`_loop_constants`.
 
     Parameters
     ----------
@@ -488,15 +509,8 @@ def loop_field_and_jacobian_fn(turns: float, current_A: float, radius_m: float):
 
     ``loop_field_and_jacobian_fn(N, I, a)(centre_N, axis_N, point_N)`` is
     ``loop_field_and_jacobian(N, I, a, centre_N, axis_N, point_N)``, bit for bit (the same
-    code); the constants of the coil (``mu0 N I/(pi a)``, the on-axis, far-field and wire
-    thresholds) are computed once here.  For the hot path of ``bodies.TargetModel``: one coil,
-    four evaluations per step.  ``ValueError`` for a bad coil here, for a bad pose or point
-    (non-finite, zero axis, on the wire) at the call.
-
-    Parameters
-    ----------
-    turns, current_A, radius_m : float
-        As :func:`loop_field`.
+    function, :func:`_loop_field_and_jacobian`, with the coil's constants computed once here).
+    ``ValueError`` for a bad coil here, for a bad pose or point at the call.
 
     Returns
     -------
@@ -506,105 +520,9 @@ def loop_field_and_jacobian_fn(turns: float, current_A: float, radius_m: float):
     return partial(_loop_field_and_jacobian, _loop_constants(turns, current_A, radius_m))
 
 
-def _loop_constants(turns: float, current_A: float, radius_m: float) -> tuple[float, ...]:
-    """The per-coil constants of :func:`_loop_field_and_jacobian` (after the coil's checks)."""
-    if not (turns > 0.0 and radius_m > 0.0 and isfinite(turns * radius_m * current_A)):
-        _check_coil(turns, current_A, radius_m)
-    nia = turns * current_A
-    ia = 1.0 / radius_m
-    c = MU0 * nia * ia / pi
-    a2 = radius_m * radius_m
-    return (radius_m, ia, c, c * ia,           # c = mu0 N I/(pi a): field unit; c/a: gradient unit
-            (_WIRE_TOL * radius_m) ** 2,       # on the wire below this squared distance
-            _AXIS_TOL * radius_m,              # on the axis below this rho
-            _FAR_R2 * radius_m * radius_m,     # dipole beyond this squared distance
-            a2, 0.5 * MU0 * nia * a2,          # on the axis: B_z = 0.5 mu0 N I a^2 / (a^2 + z^2)^1.5
-            nia * pi * radius_m * radius_m)    # far: the dipole's moment
-
-
-def _loop_field_and_jacobian(k: tuple[float, ...], centre_N: Vec3, axis_N: Vec3,
-                             point_N: Vec3) -> tuple[Vec3, Mat3]:
-    """Body of :func:`loop_field_and_jacobian`, the coil's constants ``k`` from
-    :func:`_loop_constants`; :func:`_pose` written out (hot path)."""
-    radius_m, ia, c, cg, wire2, rho_axis, far2, a2, bz_axis, m_far = k
-    nx, ny, nz = axis_N
-    dx = point_N[0] - centre_N[0]
-    dy = point_N[1] - centre_N[1]
-    dz = point_N[2] - centre_N[2]
-    nn = nx * nx + ny * ny + nz * nz
-    if not isfinite(nn + dx + dy + dz):
-        raise _bad_vectors(centre_N=centre_N, axis_N=axis_N, point_N=point_N)
-    if nn == 0.0:
-        raise ValueError(f"axis_N must be a nonzero vector, got {axis_N!r}")
-    if nn != 1.0:
-        inv = 1.0 / sqrt(nn)
-        nx *= inv
-        ny *= inv
-        nz *= inv
-    z = dx * nx + dy * ny + dz * nz
-    ex = dx - z * nx
-    ey = dy - z * ny
-    ez = dz - z * nz
-    rho = sqrt(ex * ex + ey * ey + ez * ez)
-    dr = rho - radius_m
-    if dr * dr + z * z < wire2:
-        _pose(radius_m, centre_N, axis_N, point_N)     # raises its "on the wire" error
-    if rho < rho_axis:
-        s = a2 + z * z
-        bz = bz_axis / (s * sqrt(s))
-        bzz = -3.0 * z * bz / s
-        q = -0.5 * bzz
-        cn = bzz - q
-        lxy = cn * nx * ny
-        lxz = cn * nx * nz
-        lyz = cn * ny * nz
-        return ((bz * nx, bz * ny, bz * nz),
-                ((q + cn * nx * nx, lxy, lxz),
-                 (lxy, q + cn * ny * ny, lyz),
-                 (lxz, lyz, q + cn * nz * nz)))
-    if rho * rho + z * z > far2:
-        return dipole_field_and_jacobian((m_far * nx, m_far * ny, m_far * nz),
-                                         (ex + z * nx, ey + z * ny, ez + z * nz))
-    q, bz, d, bzz, brho = _kernel_all(rho * ia, (radius_m - rho) * ia, z * ia)
-    irho = 1.0 / rho
-    ex *= irho
-    ey *= irho
-    ez *= irho
-    brho *= c
-    bz *= c
-    q *= cg
-    d *= cg
-    bzz *= cg
-    am = -(q + q + bzz)                # dB_rho/drho - B_rho/rho
-    cn = bzz - q
-    # Lambda_ij = q delta_ij + am e_i e_j + cn n_i n_j + d (e_i n_j + n_i e_j)
-    aex, aey, aez = am * ex, am * ey, am * ez
-    cnx, cny, cnz = cn * nx, cn * ny, cn * nz
-    dex, dey, dez = d * ex, d * ey, d * ez
-    lxx = q + aex * ex + cnx * nx + 2.0 * dex * nx
-    lyy = q + aey * ey + cny * ny + 2.0 * dey * ny
-    lzz = q + aez * ez + cnz * nz + 2.0 * dez * nz
-    lxy = aex * ey + cnx * ny + dex * ny + dey * nx
-    lxz = aex * ez + cnx * nz + dex * nz + dez * nx
-    lyz = aey * ez + cny * nz + dey * nz + dez * ny
-    return ((brho * ex + bz * nx, brho * ey + bz * ny, brho * ez + bz * nz),
-            ((lxx, lxy, lxz), (lxy, lyy, lyz), (lxz, lyz, lzz)))
-
-
 # --------------------------------------------------------------------------------------------
 # public API: dipole
 # --------------------------------------------------------------------------------------------
-
-def _dipole_checks(moment_N: Vec3, r_N: Vec3) -> float:
-    rx, ry, rz = r_N
-    r2 = rx * rx + ry * ry + rz * rz
-    if not isfinite(r2 + moment_N[0] + moment_N[1] + moment_N[2]):
-        raise _bad_vectors(moment_N=moment_N, r_N=r_N)
-    if r2 == 0.0:
-        raise ValueError(f"r_N must be nonzero (the dipole field is singular at the dipole), "
-                         f"got {r_N!r}")
-    return r2
-
 
 def dipole_field(moment_N: Vec3, r_N: Vec3) -> Vec3:
     """Field of a point magnetic dipole, seed 000 eq (72).
@@ -613,7 +531,8 @@ def dipole_field(moment_N: Vec3, r_N: Vec3) -> Vec3:
               - \\frac{\\vec m}{r^3}\\right]
 
     with ``mu0 = 4 pi 1e-7`` (seed 000 after eq 72).  For the coil, ``m`` is
-    :func:`loop_moment`.
+    :func:`loop_moment`.  The field part of :func:`dipole_field_and_jacobian` (one
+    implementation).
 
     Parameters
     ----------
@@ -627,13 +546,7 @@ def dipole_field(moment_N: Vec3, r_N: Vec3) -> Vec3:
     Vec3
         B [T], frame N.
     """
-    r2 = _dipole_checks(moment_N, r_N)
-    rx, ry, rz = r_N
-    mx, my, mz = moment_N
-    ir2 = 1.0 / r2
-    k = 1e-7 * ir2 / sqrt(r2)               # mu0/(4 pi) / r^3
-    f = 3.0 * (mx * rx + my * ry + mz * rz) * ir2
-    return (k * (f * rx - mx), k * (f * ry - my), k * (f * rz - mz))
+    return dipole_field_and_jacobian(moment_N, r_N)[0]
 
 
 def dipole_field_and_jacobian(moment_N: Vec3, r_N: Vec3) -> tuple[Vec3, Mat3]:
@@ -645,7 +558,8 @@ def dipole_field_and_jacobian(moment_N: Vec3, r_N: Vec3) -> tuple[Vec3, Mat3]:
           - \\frac{5(\\vec m\\cdot\\vec r) r_i r_j}{r^2}\\right]
 
     the gradient of eq (72); contracted with a second dipole it gives seed 000 eq (10)/(73).
-    Symmetric and traceless.
+    Symmetric and traceless.  Mirrored by ``coil_dipole_field_and_jacobian``
+    (csrc/coil_field.h).
 
     Parameters
     ----------
@@ -657,11 +571,16 @@ def dipole_field_and_jacobian(moment_N: Vec3, r_N: Vec3) -> tuple[Vec3, Mat3]:
     tuple
         ``(B_N, Lambda_N)``: B [T] and ``Lambda[i][j] = dB_i/dr_j`` [T/m], frame N.
     """
-    r2 = _dipole_checks(moment_N, r_N)
     rx, ry, rz = r_N
     mx, my, mz = moment_N
+    r2 = rx * rx + ry * ry + rz * rz
+    if not isfinite(r2 + mx + my + mz):
+        raise _bad_vectors(moment_N=moment_N, r_N=r_N)
+    if r2 == 0.0:
+        raise ValueError(f"r_N must be nonzero (the dipole field is singular at the dipole), "
+                         f"got {r_N!r}")
     ir2 = 1.0 / r2
-    k = 1e-7 * ir2 / sqrt(r2)
+    k = 1e-7 * ir2 / sqrt(r2)                 # mu0/(4 pi) / r^3
     mr = mx * rx + my * ry + mz * rz
     f = 3.0 * mr * ir2
     g = 3.0 * k * ir2                         # 3 mu0/(4 pi r^5)
