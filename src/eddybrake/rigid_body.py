@@ -24,7 +24,9 @@ import math
 from collections.abc import Callable, Sequence
 
 from .checks import finite_matrix3, finite_vector, positive_float, symmetric3, unit_quaternion
-from .vec import Mat3, Quat, Vec3, dcm_to_quat, inv3, mat_mul, quat_to_dcm
+from .vec import (Mat3, Quat, Vec3, axpy, cross, dcm_to_quat, dot, inv3, mat_mul, mat_vec,
+                  quat_derivative, quat_mul, quat_norm, quat_rotate, quat_rotate_inv, quat_to_dcm,
+                  scale)
 
 State = tuple[float, ...]
 """13-tuple ``r_N (3), v_N (3), q_BN (4), omega_BN_B (3)`` in SI units."""
@@ -32,6 +34,10 @@ State = tuple[float, ...]
 Loads = Callable[[float, State], tuple[Vec3, Vec3]]
 """``loads(t, state) -> (force_N, torque_B)``: total external force in ECI [N] and torque about
 the COG in body components [N m], evaluated at time ``t`` [s] and the (stage) state."""
+
+WeightedLoads = Callable[[float, State, float], tuple[Vec3, Vec3]]
+"""``loads(t, state, w) -> (force_N, torque_B)``: as :data:`Loads`, with the RK4 quadrature weight
+``w`` of the stage (:data:`RK4_WEIGHTS`); see :func:`rk4_step` with ``weighted=True``."""
 
 STATE_SIZE = 13
 
@@ -199,6 +205,39 @@ def inertia_inverse(inertia_B: Sequence[Sequence[float]], name: str = "inertia_B
 
 # --- equations of motion -------------------------------------------------------------------
 
+def angular_acceleration(omega_B: Vec3, torque_B: Vec3, inertia_B: Mat3,
+                         inertia_inv_B: Mat3) -> Vec3:
+    """Euler's equations of the rigid body with the full inertia tensor.
+
+    .. math:: \\dot{\\vec\\omega}_B = \\mathbf I^{-1}\\left(\\vec T_B - \\vec\\omega_B \\times
+              \\mathbf I \\vec\\omega_B\\right)
+
+    seed 000 eqs (14)-(15).  The bracket is written out as ``T - w x L`` component by component
+    (``tx - wy lz + wz ly``...), the order the compiled mirror (``csrc/rigid_body.h``,
+    ``rb_angular_acceleration``) repeats.
+
+    Parameters
+    ----------
+    omega_B : Vec3
+        Body rate w.r.t. N in body components [rad/s].
+    torque_B : Vec3
+        Total external torque about the COG, body components [N m].
+    inertia_B, inertia_inv_B : Mat3
+        Inertia tensor about the COG in body axes [kg m^2] and its inverse [1/(kg m^2)].
+
+    Returns
+    -------
+    Vec3
+        :math:`\\dot{\\vec\\omega}_B` [rad/s^2].
+    """
+    wx, wy, wz = omega_B
+    tx, ty, tz = torque_B
+    lx, ly, lz = mat_vec(inertia_B, omega_B)           # L = I w
+    return mat_vec(inertia_inv_B, (tx - wy * lz + wz * ly,
+                                   ty - wz * lx + wx * lz,
+                                   tz - wx * ly + wy * lx))
+
+
 def derivative(state: State, mass_kg: float, inertia_B: Mat3, inertia_inv_B: Mat3,
                force_N: Vec3, torque_B: Vec3) -> State:
     """Time derivative of the 13-float rigid-body state.
@@ -211,9 +250,10 @@ def derivative(state: State, mass_kg: float, inertia_B: Mat3, inertia_inv_B: Mat
         \\mathbf I \\vec\\omega_B\\right)
 
     seed 000 eqs (12)-(15) (Newton in ECI, Euler's equations in body axes with the full inertia
-    tensor) and eq (86) with the quaternion in place of the rotation vector.  Eq (86) as printed
-    writes :math:`\\dot{\\vec v} = \\sum\\vec F_{ext}`; the division by the mass of eq (12) is
-    meant (and done here).
+    tensor: :func:`angular_acceleration`) and eq (86) with the quaternion in place of the
+    rotation vector (:func:`vec.quat_derivative`).  Eq (86) as printed writes
+    :math:`\\dot{\\vec v} = \\sum\\vec F_{ext}`; the division by the mass of eq (12) is meant
+    (and done here, as a product by ``1/m``).
 
     Parameters
     ----------
@@ -233,26 +273,9 @@ def derivative(state: State, mass_kg: float, inertia_B: Mat3, inertia_inv_B: Mat
     State
         ``(v_N [m/s], a_N [m/s^2], dq/dt [1/s], domega/dt [rad/s^2])``.
     """
-    _, _, _, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz = state
-    (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = inertia_B
-    (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = inertia_inv_B
-    fx, fy, fz = force_N
-    tx, ty, tz = torque_B
-    inv_m = 1.0 / mass_kg
-    lx = i00 * wx + i01 * wy + i02 * wz
-    ly = i10 * wx + i11 * wy + i12 * wz
-    lz = i20 * wx + i21 * wy + i22 * wz
-    gx = tx - wy * lz + wz * ly
-    gy = ty - wz * lx + wx * lz
-    gz = tz - wx * ly + wy * lx
-    return (vx, vy, vz, fx * inv_m, fy * inv_m, fz * inv_m,
-            -0.5 * (qx * wx + qy * wy + qz * wz),
-            0.5 * (qw * wx + qy * wz - qz * wy),
-            0.5 * (qw * wy - qx * wz + qz * wx),
-            0.5 * (qw * wz + qx * wy - qy * wx),
-            j00 * gx + j01 * gy + j02 * gz,
-            j10 * gx + j11 * gy + j12 * gz,
-            j20 * gx + j21 * gy + j22 * gz)
+    omega_B = state[10:13]
+    return (state[3:6] + scale(1.0 / mass_kg, force_N) + quat_derivative(state[6:10], omega_B)
+            + angular_acceleration(omega_B, torque_B, inertia_B, inertia_inv_B))
 
 
 # --- integrators ---------------------------------------------------------------------------
@@ -270,7 +293,8 @@ def rk4(f: Callable[[float, tuple[float, ...]], Sequence[float]], t: float,
     seed 000 eqs (89)-(93), with the weights 1, 2, 2, 1 of the classic method: eq (89) as printed
     reads :math:`\\tfrac16(\\vec k_1 + \\vec k_2 + \\vec k_3 + \\vec k_4)`, whose weights sum to
     2/3 and which is not even first-order consistent.  (The paper's :math:`\\vec k_i` include the
-    factor :math:`\\Delta t`; here they do not.)
+    factor :math:`\\Delta t`; here they do not.)  :func:`rk4_step` is this method on the rigid
+    body, with the same stage states and the same final combination (:func:`rk4_combine`).
 
     Parameters
     ----------
@@ -293,39 +317,73 @@ def rk4(f: Callable[[float, tuple[float, ...]], Sequence[float]], t: float,
     ValueError
         If ``f`` returns a sequence of another length than ``y``.
     """
-    hh = 0.5 * h
-    k1 = f(t, tuple(y))
-    k2 = f(t + hh, tuple([a + hh * b for a, b in zip(y, k1, strict=True)]))
-    k3 = f(t + hh, tuple([a + hh * b for a, b in zip(y, k2, strict=True)]))
-    k4 = f(t + h, tuple([a + h * b for a, b in zip(y, k3, strict=True)]))
+    y = tuple(y)
+    k1 = f(t, y)
+    k2 = f(t + 0.5 * h, rk4_stage(y, 0.5 * h, k1))
+    k3 = f(t + 0.5 * h, rk4_stage(y, 0.5 * h, k2))
+    k4 = f(t + h, rk4_stage(y, h, k3))
+    return rk4_combine(y, h, k1, k2, k3, k4)
+
+
+RK4_STAGES = ((0.0, 1.0, 1.0 / 6.0), (0.5, 2.0, 2.0 / 6.0), (0.5, 2.0, 2.0 / 6.0),
+              (1.0, 1.0, 1.0 / 6.0))
+"""The classic RK4 tableau, one row per stage ``(c, b, w)``: the stage is at ``t + c h`` from
+``y + c h k_previous``; ``b`` its integer weight in ``h/6 (k1 + 2 k2 + 2 k3 + k4)``; ``w = b/6``
+its weight in the quadrature of the mean over the step, ``sum(w) = 1`` (the ``w`` that
+``rk4_step(..., weighted=True)`` hands to the loads)."""
+
+RK4_WEIGHTS = tuple(w for _, _, w in RK4_STAGES)
+"""``(1/6, 2/6, 2/6, 1/6)``: the RK4 quadrature weights of the four stages (sum 1)."""
+
+
+def rk4_stage(y: Sequence[float], ch: float, k: Sequence[float]) -> tuple[float, ...]:
+    """``y + ch k``, the argument of the next RK4 stage (``ch`` = ``h/2`` or ``h``); ``ValueError``
+    if the lengths differ."""
+    return tuple([a + ch * b for a, b in zip(y, k, strict=True)])
+
+
+def rk4_combine(y: Sequence[float], h: float, k1: Sequence[float], k2: Sequence[float],
+                k3: Sequence[float], k4: Sequence[float]) -> tuple[float, ...]:
+    """``y + h/6 (k1 + 2 (k2 + k3) + k4)``: the RK4 result from the four stage derivatives."""
     h6 = h / 6.0
     return tuple([a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
                   for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4, strict=True)])
 
 
-def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
-             inertia_inv_B: Mat3, loads: Loads, conserve: bool = True) -> State:
-    """One classic RK4 step of the 6-DOF rigid body, specialised and unrolled for speed.
+def with_unit_quaternion(state: Sequence[float]) -> State:
+    """The state with its quaternion ``state[6:10]`` scaled to unit norm, ``q (1/|q|)``
+    (a zero quaternion gives ``ZeroDivisionError``; :func:`rk4_step` checks before)."""
+    n = 1.0 / quat_norm(state[6:10])
+    return (*state[0:6], state[6] * n, state[7] * n, state[8] * n, state[9] * n, *state[10:13])
 
-    The method of :func:`rk4` applied to :func:`derivative` (with the quaternion normalised at
-    every stage, see below), the loads re-evaluated at every stage (gravity, gravity gradient
-    and eddy torques depend on position, attitude and rate):
+
+def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
+             inertia_inv_B: Mat3, loads: Loads | WeightedLoads, conserve: bool = True, *,
+             weighted: bool = False) -> State:
+    """One classic RK4 step of the 6-DOF rigid body (the reference the compiled core mirrors).
+
+    The method of :func:`rk4` applied to :func:`derivative`, the loads re-evaluated at every
+    stage (gravity, gravity gradient and eddy torques depend on position, attitude and rate),
+    with the quaternion normalised at every stage (see below):
 
     .. math::
         \\vec y_{n+1} = \\vec y_n + \\tfrac h6(\\vec k_1 + 2\\vec k_2 + 2\\vec k_3 + \\vec k_4),
         \\qquad q_{n+1} \\leftarrow q_{n+1}/|q_{n+1}|
 
     seed 000 eqs (89)-(93) (weights 1, 2, 2, 1; see :func:`rk4` for the misprint of eq 89) on
-    eqs (12)-(15).
+    eqs (12)-(15).  Stage ``i`` (:data:`RK4_STAGES`): state ``y_i`` = ``y_n`` (i = 1), else
+    ``y_n + c_i h k_{i-1}`` with its quaternion normalised; ``(F, T) = loads(t + c_i h, y_i)``;
+    ``k_i = derivative(y_i, ..., F, T)``.
 
     Quaternion normalisation: the exact flow keeps :math:`|q| = 1`, RK4 does not.  The stage
     states :math:`\\vec y + \\tfrac h2 \\vec k` have :math:`|q|^2 = 1 + (\\omega h)^2/16 + \\dots`
     (the increment is orthogonal to :math:`q`), i.e. 0.2 % off at :math:`\\omega h = 0.17`, and
-    the result of the step is off by :math:`O(h^5)`.  So the input quaternion, each stage
-    quaternion (before the loads see it and before it enters the kinematics) and the result are
-    normalised.  Normalisation is a smooth projection onto the unit sphere on which the exact
-    solution lies, so the order of the method is unchanged; it gives the loads a true rotation
-    at every stage and stops the norm from drifting over long runs.
+    the result of the step is off by :math:`O(h^5)`.  So the input quaternion (when it is more
+    than 1e-12 off in squared norm), each stage quaternion (before the loads see it and before
+    it enters the kinematics) and the result are normalised.  Normalisation is a smooth
+    projection onto the unit sphere on which the exact solution lies, so the order of the method
+    is unchanged; it gives the loads a true rotation at every stage and stops the norm from
+    drifting over long runs.
 
     Parameters
     ----------
@@ -341,12 +399,18 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
         Inertia tensor about the COG in body axes [kg m^2] and its inverse (validate and invert
         once with :func:`inertia_inverse`; not re-checked here).
     loads : callable
-        ``loads(t, state) -> (force_N [N], torque_B [N m])``, called four times, at ``t``,
-        ``t + h/2`` (twice) and ``t + h``.
+        ``loads(t, state) -> (force_N [N], torque_B [N m])``, called once per stage, in order,
+        at ``t``, ``t + h/2`` (twice) and ``t + h``; with ``weighted=True``
+        ``loads(t, state, w)``, ``w`` the stage's RK4 quadrature weight (:data:`RK4_WEIGHTS`,
+        1/6, 2/6, 2/6, 1/6): ``sum(w_i Q_i)`` over the four calls is the RK4 mean over the step
+        of any quantity ``Q`` the loads compute (e.g. a reaction to report).  If the step
+        raises, the loads may have been called already: discard what they accumulated.
     conserve : bool
         ``True`` (default): project the RK4 result onto the angular momentum and the rotational
         kinetic energy that the loads' impulse and work over the step imply (see
         :func:`project_rotational_invariants`).  ``False``: the plain classic RK4 of the paper.
+    weighted : bool
+        Keyword only: call ``loads`` with the stage weight as third argument (see ``loads``).
 
     Returns
     -------
@@ -376,210 +440,39 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
         raise ValueError(f"h must be > 0 s, got {h}")
     if not mass_kg > 0.0:
         raise ValueError(f"mass_kg must be > 0 kg, got {mass_kg}")
-    (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = inertia_B
-    (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = inertia_inv_B
-    # principal axes (the usual case): I w and I^-1 g without the products by the zero entries.
-    # Same values (x + 0.0 * y == x for x != 0); only the sign of an exactly zero component can
-    # differ (-0.0 against 0.0), which nothing downstream distinguishes but print.
-    diag = (i01 == 0.0 and i02 == 0.0 and i10 == 0.0 and i12 == 0.0 and i20 == 0.0 and i21 == 0.0
-            and j01 == 0.0 and j02 == 0.0 and j10 == 0.0 and j12 == 0.0 and j20 == 0.0 and j21 == 0.0)
-    inv_m = 1.0 / mass_kg
-    hh = 0.5 * h
-    tm = t + hh
-    sqrt = math.sqrt
-    x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12 = state
-    n = x6 * x6 + x7 * x7 + x8 * x8 + x9 * x9
-    if not n > 0.0:
+    q = state[6:10]
+    n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
+    if not n2 > 0.0:
         raise ValueError(f"rk4_step: q_BN = state[6:10] must be a non-zero finite quaternion, "
-                         f"got {(x6, x7, x8, x9)}")
-    if abs(n - 1.0) > 1e-12:                 # e.g. a rounded initial attitude: normalise it
-        n = 1.0 / sqrt(n)
-        x6 *= n; x7 *= n; x8 *= n; x9 *= n   # noqa: E702
-        state = (x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12)
-    imp_x = imp_y = imp_z = work = 0.0
-    # Each stage: (lx, ly, lz) = I w, (gx, gy, gz) = T - w x I w, k = F(t, y) of derivative().
-    # k1 = F(t, y), eq (90)
-    (fx, fy, fz), (tx, ty, tz) = loads(t, state)
-    if diag:
-        lx = i00 * x10; ly = i11 * x11; lz = i22 * x12   # noqa: E702
-    else:
-        lx = i00 * x10 + i01 * x11 + i02 * x12
-        ly = i10 * x10 + i11 * x11 + i12 * x12
-        lz = i20 * x10 + i21 * x11 + i22 * x12
-    gx = tx - x11 * lz + x12 * ly
-    gy = ty - x12 * lx + x10 * lz
-    gz = tz - x10 * ly + x11 * lx
-    l0x, l0y, l0z = lx, ly, lz               # I w(t), for H_N(t) and K(t) of the projection
-    # conserve: torque impulse in N (vec.quat_rotate written out) and work with the RK4 weights
-    # 1, 2, 2, 1 (weight 1 adds the term as it is: 1.0 * x == x exactly)
-    if conserve:
-        _ux = 2.0 * (x8 * tz - x9 * ty)
-        _uy = 2.0 * (x9 * tx - x7 * tz)
-        _uz = 2.0 * (x7 * ty - x8 * tx)
-        imp_x += tx + x6 * _ux + x8 * _uz - x9 * _uy
-        imp_y += ty + x6 * _uy + x9 * _ux - x7 * _uz
-        imp_z += tz + x6 * _uz + x7 * _uy - x8 * _ux
-        work += tx * x10 + ty * x11 + tz * x12
-    k1_0 = x3; k1_1 = x4; k1_2 = x5
-    k1_3 = fx * inv_m; k1_4 = fy * inv_m; k1_5 = fz * inv_m
-    k1_6 = -0.5 * (x7 * x10 + x8 * x11 + x9 * x12)
-    k1_7 = 0.5 * (x6 * x10 + x8 * x12 - x9 * x11)
-    k1_8 = 0.5 * (x6 * x11 - x7 * x12 + x9 * x10)
-    k1_9 = 0.5 * (x6 * x12 + x7 * x11 - x8 * x10)
-    if diag:
-        k1_10 = j00 * gx; k1_11 = j11 * gy; k1_12 = j22 * gz   # noqa: E702
-    else:
-        k1_10 = j00 * gx + j01 * gy + j02 * gz
-        k1_11 = j10 * gx + j11 * gy + j12 * gz
-        k1_12 = j20 * gx + j21 * gy + j22 * gz
-    # k2 = F(t + h/2, y + k1/2), eq (91)
-    y0 = x0 + hh * k1_0; y1 = x1 + hh * k1_1; y2 = x2 + hh * k1_2; y3 = x3 + hh * k1_3
-    y4 = x4 + hh * k1_4; y5 = x5 + hh * k1_5; y6 = x6 + hh * k1_6; y7 = x7 + hh * k1_7
-    y8 = x8 + hh * k1_8; y9 = x9 + hh * k1_9; y10 = x10 + hh * k1_10; y11 = x11 + hh * k1_11
-    y12 = x12 + hh * k1_12
-    n = 1.0 / sqrt(y6 * y6 + y7 * y7 + y8 * y8 + y9 * y9)
-    y6 *= n; y7 *= n; y8 *= n; y9 *= n   # noqa: E702
-    (fx, fy, fz), (tx, ty, tz) = loads(
-        tm, (y0, y1, y2, y3, y4, y5, y6, y7, y8, y9, y10, y11, y12))
-    if diag:
-        lx = i00 * y10; ly = i11 * y11; lz = i22 * y12   # noqa: E702
-    else:
-        lx = i00 * y10 + i01 * y11 + i02 * y12
-        ly = i10 * y10 + i11 * y11 + i12 * y12
-        lz = i20 * y10 + i21 * y11 + i22 * y12
-    gx = tx - y11 * lz + y12 * ly
-    gy = ty - y12 * lx + y10 * lz
-    gz = tz - y10 * ly + y11 * lx
-    if conserve:
-        _ux = 2.0 * (y8 * tz - y9 * ty)
-        _uy = 2.0 * (y9 * tx - y7 * tz)
-        _uz = 2.0 * (y7 * ty - y8 * tx)
-        imp_x += 2.0 * (tx + y6 * _ux + y8 * _uz - y9 * _uy)
-        imp_y += 2.0 * (ty + y6 * _uy + y9 * _ux - y7 * _uz)
-        imp_z += 2.0 * (tz + y6 * _uz + y7 * _uy - y8 * _ux)
-        work += 2.0 * (tx * y10 + ty * y11 + tz * y12)
-    k2_0 = y3; k2_1 = y4; k2_2 = y5
-    k2_3 = fx * inv_m; k2_4 = fy * inv_m; k2_5 = fz * inv_m
-    k2_6 = -0.5 * (y7 * y10 + y8 * y11 + y9 * y12)
-    k2_7 = 0.5 * (y6 * y10 + y8 * y12 - y9 * y11)
-    k2_8 = 0.5 * (y6 * y11 - y7 * y12 + y9 * y10)
-    k2_9 = 0.5 * (y6 * y12 + y7 * y11 - y8 * y10)
-    if diag:
-        k2_10 = j00 * gx; k2_11 = j11 * gy; k2_12 = j22 * gz   # noqa: E702
-    else:
-        k2_10 = j00 * gx + j01 * gy + j02 * gz
-        k2_11 = j10 * gx + j11 * gy + j12 * gz
-        k2_12 = j20 * gx + j21 * gy + j22 * gz
-    # k3 = F(t + h/2, y + k2/2), eq (92)
-    y0 = x0 + hh * k2_0; y1 = x1 + hh * k2_1; y2 = x2 + hh * k2_2; y3 = x3 + hh * k2_3
-    y4 = x4 + hh * k2_4; y5 = x5 + hh * k2_5; y6 = x6 + hh * k2_6; y7 = x7 + hh * k2_7
-    y8 = x8 + hh * k2_8; y9 = x9 + hh * k2_9; y10 = x10 + hh * k2_10; y11 = x11 + hh * k2_11
-    y12 = x12 + hh * k2_12
-    n = 1.0 / sqrt(y6 * y6 + y7 * y7 + y8 * y8 + y9 * y9)
-    y6 *= n; y7 *= n; y8 *= n; y9 *= n   # noqa: E702
-    (fx, fy, fz), (tx, ty, tz) = loads(
-        tm, (y0, y1, y2, y3, y4, y5, y6, y7, y8, y9, y10, y11, y12))
-    if diag:
-        lx = i00 * y10; ly = i11 * y11; lz = i22 * y12   # noqa: E702
-    else:
-        lx = i00 * y10 + i01 * y11 + i02 * y12
-        ly = i10 * y10 + i11 * y11 + i12 * y12
-        lz = i20 * y10 + i21 * y11 + i22 * y12
-    gx = tx - y11 * lz + y12 * ly
-    gy = ty - y12 * lx + y10 * lz
-    gz = tz - y10 * ly + y11 * lx
-    if conserve:
-        _ux = 2.0 * (y8 * tz - y9 * ty)
-        _uy = 2.0 * (y9 * tx - y7 * tz)
-        _uz = 2.0 * (y7 * ty - y8 * tx)
-        imp_x += 2.0 * (tx + y6 * _ux + y8 * _uz - y9 * _uy)
-        imp_y += 2.0 * (ty + y6 * _uy + y9 * _ux - y7 * _uz)
-        imp_z += 2.0 * (tz + y6 * _uz + y7 * _uy - y8 * _ux)
-        work += 2.0 * (tx * y10 + ty * y11 + tz * y12)
-    k3_0 = y3; k3_1 = y4; k3_2 = y5
-    k3_3 = fx * inv_m; k3_4 = fy * inv_m; k3_5 = fz * inv_m
-    k3_6 = -0.5 * (y7 * y10 + y8 * y11 + y9 * y12)
-    k3_7 = 0.5 * (y6 * y10 + y8 * y12 - y9 * y11)
-    k3_8 = 0.5 * (y6 * y11 - y7 * y12 + y9 * y10)
-    k3_9 = 0.5 * (y6 * y12 + y7 * y11 - y8 * y10)
-    if diag:
-        k3_10 = j00 * gx; k3_11 = j11 * gy; k3_12 = j22 * gz   # noqa: E702
-    else:
-        k3_10 = j00 * gx + j01 * gy + j02 * gz
-        k3_11 = j10 * gx + j11 * gy + j12 * gz
-        k3_12 = j20 * gx + j21 * gy + j22 * gz
-    # k4 = F(t + h, y + k3), eq (93)
-    y0 = x0 + h * k3_0; y1 = x1 + h * k3_1; y2 = x2 + h * k3_2; y3 = x3 + h * k3_3
-    y4 = x4 + h * k3_4; y5 = x5 + h * k3_5; y6 = x6 + h * k3_6; y7 = x7 + h * k3_7
-    y8 = x8 + h * k3_8; y9 = x9 + h * k3_9; y10 = x10 + h * k3_10; y11 = x11 + h * k3_11
-    y12 = x12 + h * k3_12
-    n = 1.0 / sqrt(y6 * y6 + y7 * y7 + y8 * y8 + y9 * y9)
-    y6 *= n; y7 *= n; y8 *= n; y9 *= n   # noqa: E702
-    (fx, fy, fz), (tx, ty, tz) = loads(
-        t + h, (y0, y1, y2, y3, y4, y5, y6, y7, y8, y9, y10, y11, y12))
-    if diag:
-        lx = i00 * y10; ly = i11 * y11; lz = i22 * y12   # noqa: E702
-    else:
-        lx = i00 * y10 + i01 * y11 + i02 * y12
-        ly = i10 * y10 + i11 * y11 + i12 * y12
-        lz = i20 * y10 + i21 * y11 + i22 * y12
-    gx = tx - y11 * lz + y12 * ly
-    gy = ty - y12 * lx + y10 * lz
-    gz = tz - y10 * ly + y11 * lx
-    if conserve:
-        _ux = 2.0 * (y8 * tz - y9 * ty)
-        _uy = 2.0 * (y9 * tx - y7 * tz)
-        _uz = 2.0 * (y7 * ty - y8 * tx)
-        imp_x += tx + y6 * _ux + y8 * _uz - y9 * _uy
-        imp_y += ty + y6 * _uy + y9 * _ux - y7 * _uz
-        imp_z += tz + y6 * _uz + y7 * _uy - y8 * _ux
-        work += tx * y10 + ty * y11 + tz * y12
-    k4_0 = y3; k4_1 = y4; k4_2 = y5
-    k4_3 = fx * inv_m; k4_4 = fy * inv_m; k4_5 = fz * inv_m
-    k4_6 = -0.5 * (y7 * y10 + y8 * y11 + y9 * y12)
-    k4_7 = 0.5 * (y6 * y10 + y8 * y12 - y9 * y11)
-    k4_8 = 0.5 * (y6 * y11 - y7 * y12 + y9 * y10)
-    k4_9 = 0.5 * (y6 * y12 + y7 * y11 - y8 * y10)
-    if diag:
-        k4_10 = j00 * gx; k4_11 = j11 * gy; k4_12 = j22 * gz   # noqa: E702
-    else:
-        k4_10 = j00 * gx + j01 * gy + j02 * gz
-        k4_11 = j10 * gx + j11 * gy + j12 * gz
-        k4_12 = j20 * gx + j21 * gy + j22 * gz
-    # y + h/6 (k1 + 2 k2 + 2 k3 + k4), eq (89) with the classic weights; then normalise q.
-    h6 = h / 6.0
-    y0 = x0 + h6 * (k1_0 + 2.0 * (k2_0 + k3_0) + k4_0)
-    y1 = x1 + h6 * (k1_1 + 2.0 * (k2_1 + k3_1) + k4_1)
-    y2 = x2 + h6 * (k1_2 + 2.0 * (k2_2 + k3_2) + k4_2)
-    y3 = x3 + h6 * (k1_3 + 2.0 * (k2_3 + k3_3) + k4_3)
-    y4 = x4 + h6 * (k1_4 + 2.0 * (k2_4 + k3_4) + k4_4)
-    y5 = x5 + h6 * (k1_5 + 2.0 * (k2_5 + k3_5) + k4_5)
-    y6 = x6 + h6 * (k1_6 + 2.0 * (k2_6 + k3_6) + k4_6)
-    y7 = x7 + h6 * (k1_7 + 2.0 * (k2_7 + k3_7) + k4_7)
-    y8 = x8 + h6 * (k1_8 + 2.0 * (k2_8 + k3_8) + k4_8)
-    y9 = x9 + h6 * (k1_9 + 2.0 * (k2_9 + k3_9) + k4_9)
-    y10 = x10 + h6 * (k1_10 + 2.0 * (k2_10 + k3_10) + k4_10)
-    y11 = x11 + h6 * (k1_11 + 2.0 * (k2_11 + k3_11) + k4_11)
-    y12 = x12 + h6 * (k1_12 + 2.0 * (k2_12 + k3_12) + k4_12)
-    n = math.sqrt(y6 * y6 + y7 * y7 + y8 * y8 + y9 * y9)
-    check = y0 + y1 + y2 + y3 + y4 + y5 + y6 + y7 + y8 + y9 + y10 + y11 + y12
-    if not (n > 0.0 and check - check == 0.0):   # NaN or inf anywhere
+                         f"got {tuple(q)}")
+    if abs(n2 - 1.0) > 1e-12:                # e.g. a rounded initial attitude: normalise it
+        state = with_unit_quaternion(state)
+    ks = []
+    impulse_N: Vec3 = (0.0, 0.0, 0.0)        # sum b_i R(q_i) T_i, b = 1, 2, 2, 1 (conserve)
+    work = 0.0                               # sum b_i T_i . w_i
+    y = state
+    for c, b, w in RK4_STAGES:
+        if ks:                               # stages 2-4: y + c h k_previous, unit quaternion
+            y = with_unit_quaternion(rk4_stage(state, c * h, ks[-1]))
+        force_N, torque_B = loads(t + c * h, y, w) if weighted else loads(t + c * h, y)
+        ks.append(derivative(y, mass_kg, inertia_B, inertia_inv_B, force_N, torque_B))
+        if conserve:
+            impulse_N = axpy(b, quat_rotate(y[6:10], torque_B), impulse_N)
+            work += b * dot(torque_B, y[10:13])
+    y = rk4_combine(state, h, *ks)
+    if not all(map(math.isfinite, y)) or quat_norm(y[6:10]) == 0.0:
         raise ValueError(
             f"rk4_step: the state became non-finite in the step from t = {t} s (NaN or inf in "
-            f"the state or the loads): {(y0, y1, y2, y3, y4, y5, y6, y7, y8, y9, y10, y11, y12)}")
-    n = 1.0 / n
+            f"the state or the loads): {y}")
+    y = with_unit_quaternion(y)
     if not conserve:
-        return (y0, y1, y2, y3, y4, y5, y6 * n, y7 * n, y8 * n, y9 * n, y10, y11, y12)
-    # H_N(t) = R(q(t)) I w(t) (vec.quat_rotate inlined) plus the torque impulse; K(t) plus the work
-    _ux = 2.0 * (x8 * l0z - x9 * l0y)
-    _uy = 2.0 * (x9 * l0x - x7 * l0z)
-    _uz = 2.0 * (x7 * l0y - x8 * l0x)
-    return (y0, y1, y2, y3, y4, y5) + _project(
-        y6 * n, y7 * n, y8 * n, y9 * n,
-        l0x + x6 * _ux + x8 * _uz - x9 * _uy + h6 * imp_x,
-        l0y + x6 * _uy + x9 * _ux - x7 * _uz + h6 * imp_y,
-        l0z + x6 * _uz + x7 * _uy - x8 * _ux + h6 * imp_z,
-        0.5 * (x10 * l0x + x11 * l0y + x12 * l0z) + h6 * work, inertia_inv_B)
+        return y
+    h6 = h / 6.0
+    q_BN, omega_B = project_rotational_invariants(
+        y[6:10],
+        axpy(h6, impulse_N, angular_momentum_N(state[6:10], state[10:13], inertia_B)),
+        rotational_kinetic_energy(state[10:13], inertia_B) + h6 * work, inertia_inv_B)
+    return y[0:6] + q_BN + omega_B
 
 
 def project_rotational_invariants(q_BN: Quat, H_target_N: Vec3, K_target: float,
@@ -595,9 +488,11 @@ def project_rotational_invariants(q_BN: Quat, H_target_N: Vec3, K_target: float,
     :math:`\vec\delta` of the attitude changes it by
     :math:`-\vec\delta\cdot(\vec H_B\times\vec\omega_B)`, so one Newton step along
     :math:`\vec g = \vec H_B \times \vec\omega_B` matches ``K_target`` (to second order in a
-    correction that is itself of the size of the integration error).  Where :math:`\vec g`
-    vanishes (spin about a principal axis) the energy is stationary in the attitude and is left
-    as it is.  Used by :func:`rk4_step`; pure geometry, no paper equation.
+    correction that is itself of the size of the integration error):
+    :math:`q \leftarrow q \otimes (1, \vec\delta/2)` normalised,
+    :math:`\vec\delta = (K - K_{target})\,\vec g/g^2`.  Where :math:`\vec g` vanishes (spin
+    about a principal axis) the energy is stationary in the attitude and is left as it is.  Used
+    by :func:`rk4_step`; pure geometry, no paper equation.
 
     Parameters
     ----------
@@ -615,57 +510,22 @@ def project_rotational_invariants(q_BN: Quat, H_target_N: Vec3, K_target: float,
     (Quat, Vec3)
         Corrected ``q_BN`` and ``omega_BN_B`` [rad/s].
     """
-    r = _project(q_BN[0], q_BN[1], q_BN[2], q_BN[3], H_target_N[0], H_target_N[1], H_target_N[2],
-                 K_target, inertia_inv_B)
-    return r[0:4], r[4:7]
-
-
-def _project(qw: float, qx: float, qy: float, qz: float, Hx: float, Hy: float, Hz: float,
-             K_target: float, inertia_inv_B: Mat3) -> tuple[float, ...]:
-    """:func:`project_rotational_invariants` on plain floats, returning ``q_BN + omega_BN_B``
-    flat (once per :func:`rk4_step`): ``vec.quat_rotate`` (with the conjugate quaternion),
-    ``vec.mat_vec`` and ``vec.quat_mul`` are written out, same expressions."""
-    (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = inertia_inv_B
-    cx, cy, cz = -qx, -qy, -qz                # H_B = dcm_NB^T H_N: rotate by the conjugate
-    ux = 2.0 * (cy * Hz - cz * Hy)
-    uy = 2.0 * (cz * Hx - cx * Hz)
-    uz = 2.0 * (cx * Hy - cy * Hx)
-    bx = Hx + qw * ux + cy * uz - cz * uy
-    by = Hy + qw * uy + cz * ux - cx * uz
-    bz = Hz + qw * uz + cx * uy - cy * ux
-    wx = j00 * bx + j01 * by + j02 * bz       # w_B = I^-1 H_B
-    wy = j10 * bx + j11 * by + j12 * bz
-    wz = j20 * bx + j21 * by + j22 * bz
-    K = 0.5 * (bx * wx + by * wy + bz * wz)
-    gx = by * wz - bz * wy
-    gy = bz * wx - bx * wz
-    gz = bx * wy - by * wx
-    g2 = gx * gx + gy * gy + gz * gz
-    dK = K - K_target
+    H_B = quat_rotate_inv(q_BN, H_target_N)
+    omega_B = mat_vec(inertia_inv_B, H_B)                # w_B = I^-1 H_B
+    g = cross(H_B, omega_B)
+    g2 = dot(g, g)
+    dK = 0.5 * dot(H_B, omega_B) - K_target
     # |delta| = |dK| / |g|: a correction is made only where it is well conditioned and of the size
     # of an integration error (<= 1e-6 rad).  Near a spin about a principal axis g -> 0 and the
     # energy is stationary in the attitude; there a rounding-level dK would turn the body by a
     # large, meaningless angle, so the attitude is left as the RK4 step made it.
     if dK != 0.0 and dK * dK < 1e-12 * g2:
-        s = 0.5 * dK / g2                      # q <- q (x) (1, delta/2), delta = (K - K_t) g / g^2
-        px, py, pz = s * gx, s * gy, s * gz    # (x 1.0 is exact: the scalar part's products are kept as is)
-        pw_ = qw - qx * px - qy * py - qz * pz
-        px_ = qw * px + qx + qy * pz - qz * py
-        py_ = qw * py - qx * pz + qy + qz * px
-        pz_ = qw * pz + qx * py - qy * px + qz
-        n = 1.0 / math.sqrt(pw_ * pw_ + px_ * px_ + py_ * py_ + pz_ * pz_)
-        qw, qx, qy, qz = pw_ * n, px_ * n, py_ * n, pz_ * n
-        cx, cy, cz = -qx, -qy, -qz
-        ux = 2.0 * (cy * Hz - cz * Hy)
-        uy = 2.0 * (cz * Hx - cx * Hz)
-        uz = 2.0 * (cx * Hy - cy * Hx)
-        bx = Hx + qw * ux + cy * uz - cz * uy
-        by = Hy + qw * uy + cz * ux - cx * uz
-        bz = Hz + qw * uz + cx * uy - cy * ux
-        wx = j00 * bx + j01 * by + j02 * bz
-        wy = j10 * bx + j11 * by + j12 * bz
-        wz = j20 * bx + j21 * by + j22 * bz
-    return (qw, qx, qy, qz, wx, wy, wz)
+        half_delta = scale(0.5 * dK / g2, g)
+        q = quat_mul(q_BN, (1.0, *half_delta))
+        n = 1.0 / quat_norm(q)
+        q_BN = (q[0] * n, q[1] * n, q[2] * n, q[3] * n)
+        omega_B = mat_vec(inertia_inv_B, quat_rotate_inv(q_BN, H_target_N))
+    return q_BN, omega_B
 
 
 # --- integrals of motion -------------------------------------------------------------------
@@ -680,7 +540,7 @@ def angular_momentum_N(q_BN: Quat, omega_BN_B: Vec3, inertia_B: Mat3) -> Vec3:
     Parameters
     ----------
     q_BN : Quat
-        Attitude quaternion (``quat_to_dcm(q_BN) = dcm_NB``).
+        Attitude quaternion (``quat_rotate(q_BN, .)`` = ``dcm_NB``, B to N components).
     omega_BN_B : Vec3
         Body rate in body components [rad/s].
     inertia_B : Mat3
@@ -691,15 +551,7 @@ def angular_momentum_N(q_BN: Quat, omega_BN_B: Vec3, inertia_B: Mat3) -> Vec3:
     Vec3
         :math:`\\vec H_N` [kg m^2/s] = [N m s].
     """
-    (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = quat_to_dcm(q_BN)
-    (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = inertia_B
-    wx, wy, wz = omega_BN_B
-    lx = i00 * wx + i01 * wy + i02 * wz
-    ly = i10 * wx + i11 * wy + i12 * wz
-    lz = i20 * wx + i21 * wy + i22 * wz
-    return (c00 * lx + c01 * ly + c02 * lz,
-            c10 * lx + c11 * ly + c12 * lz,
-            c20 * lx + c21 * ly + c22 * lz)
+    return quat_rotate(q_BN, mat_vec(inertia_B, omega_BN_B))
 
 
 def rotational_kinetic_energy(omega_BN_B: Vec3, inertia_B: Mat3) -> float:
@@ -721,11 +573,7 @@ def rotational_kinetic_energy(omega_BN_B: Vec3, inertia_B: Mat3) -> float:
     float
         K [J].
     """
-    (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = inertia_B
-    wx, wy, wz = omega_BN_B
-    return 0.5 * (wx * (i00 * wx + i01 * wy + i02 * wz)
-                  + wy * (i10 * wx + i11 * wy + i12 * wz)
-                  + wz * (i20 * wx + i21 * wy + i22 * wz))
+    return 0.5 * dot(omega_BN_B, mat_vec(inertia_B, omega_BN_B))
 
 
 # --- the paper's attitude propagation: rotation vector ("Euler parameters"), eqs (84)-(88) ---
@@ -882,29 +730,15 @@ def rk4_step_euler_parameters(state: State, t: float, h: float, mass_kg: float,
         raise ValueError(f"kinematics must be one of {_KINEMATICS}, got {kinematics!r}")
     q0: Quat = tuple(state[6:10])  # type: ignore[assignment]
     dcm0 = quat_to_dcm(q0)
-    inv_m = 1.0 / mass_kg
-    (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = inertia_B
-    (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = inertia_inv_B
 
     def rates(tt: float, y: tuple[float, ...]) -> tuple[float, ...]:
         dcm = mat_mul(euler_parameter_matrix(y[6:9]), dcm0)     # eq (87)
         q = _quat_near(dcm, q0)
-        (fx, fy, fz), (tx, ty, tz) = loads(tt, y[0:6] + q + y[9:12])
-        wx, wy, wz = y[9:12]
-        omega_N = (dcm[0][0] * wx + dcm[0][1] * wy + dcm[0][2] * wz,
-                   dcm[1][0] * wx + dcm[1][1] * wy + dcm[1][2] * wz,
-                   dcm[2][0] * wx + dcm[2][1] * wy + dcm[2][2] * wz)
-        da = rotation_vector_rate(y[6:9], omega_N, kinematics)    # eq (85)
-        lx = i00 * wx + i01 * wy + i02 * wz
-        ly = i10 * wx + i11 * wy + i12 * wz
-        lz = i20 * wx + i21 * wy + i22 * wz
-        gx = tx - wy * lz + wz * ly
-        gy = ty - wz * lx + wx * lz
-        gz = tz - wx * ly + wy * lx
-        return (y[3], y[4], y[5], fx * inv_m, fy * inv_m, fz * inv_m, da[0], da[1], da[2],
-                j00 * gx + j01 * gy + j02 * gz,
-                j10 * gx + j11 * gy + j12 * gz,
-                j20 * gx + j21 * gy + j22 * gz)                 # eq (86)
+        force_N, torque_B = loads(tt, y[0:6] + q + y[9:12])
+        omega_B = y[9:12]
+        da = rotation_vector_rate(y[6:9], mat_vec(dcm, omega_B), kinematics)    # eq (85)
+        return (y[3:6] + scale(1.0 / mass_kg, force_N) + da                      # eq (86)
+                + angular_acceleration(omega_B, torque_B, inertia_B, inertia_inv_B))
 
     y0 = tuple(state[0:6]) + (0.0, 0.0, 0.0) + tuple(state[10:13])
     y1 = rk4(rates, t, y0, h)
