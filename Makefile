@@ -10,9 +10,11 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 CASES  := $(patsubst ssp/%/SystemStructure.ssd,%,$(wildcard ssp/*/SystemStructure.ssd))
-FMU_SOURCES := $(wildcard src/eddybrake/*.py src/fmu_common/*.py src/*_fmu/*.py tools/fmu_*.py tools/fmi2_shim/*)
+CCORE_SOURCES := $(wildcard src/eddybrake/csrc/*.c src/eddybrake/csrc/*.h) tools/build_ccore.py
+FMU_SOURCES := $(wildcard src/eddybrake/*.py src/fmu_common/*.py src/*_fmu/*.py tools/fmu_*.py tools/fmi2_shim/*) \
+               $(CCORE_SOURCES)
 
-.PHONY: venv test conformance demo fmus ssp bench validate clean
+.PHONY: venv ccore test conformance demo fmus ssp bench validate clean
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -23,7 +25,15 @@ $(STAMP): requirements.lock pyproject.toml
 
 venv: $(STAMP)
 
-fmus/.built: $(STAMP) $(FMU_SOURCES)
+# The compiled hot path of the physics core (src/eddybrake/csrc/_c*.c -> src/eddybrake/_c*.so,
+# tools/build_ccore.py; warnings are errors).  The FMUs ship the modules built here in resources/.
+build/ccore.built: $(STAMP) $(CCORE_SOURCES)
+	$(PY) tools/build_ccore.py
+	mkdir -p build && touch $@
+
+ccore: build/ccore.built
+
+fmus/.built: $(STAMP) build/ccore.built $(FMU_SOURCES)
 	$(PY) tools/build_fmus.py --out fmus
 	touch $@
 
@@ -55,4 +65,4 @@ bench: ssp
 	$(PY) bench/report.py
 
 clean:
-	rm -rf build dist fmus/*.fmu fmus/.built fmus/cross-check ssp/*.ssp results
+	rm -rf build dist src/eddybrake/_c*.so fmus/*.fmu fmus/.built fmus/cross-check ssp/*.ssp results

@@ -309,6 +309,7 @@ def _main(argv=None) -> int:
 
     try:
         master.initialize(stop_time=stop)
+        summary["physics_core"] = physics_cores(master)
         if (ckpt_steps or resume) and master.state_unsupported():
             raise CheckpointError(f"--checkpoint-every: the FMU(s) of {', '.join(master.state_unsupported())} "
                                   "cannot serialise their state (canGetAndSetFMUstate/canSerializeFMUstate); "
@@ -407,6 +408,21 @@ def _main(argv=None) -> int:
     if exit_code == 0 and interrupt_signal is not None:
         exit_code = 128 + interrupt_signal        # 130 for Ctrl-C, 143 for SIGTERM (shell convention)
     return exit_code
+
+
+def physics_cores(master) -> dict:
+    """summary.json's ``physics_core``: ``{component: "compiled" | "python"}``, each FMU's String
+    variable ``physics_core`` after initialization (docs/fmu_interface.md); components without it
+    are left out."""
+    cores = {}
+    for name, sl in master.slaves.items():
+        var = sl.vars.get("physics_core")
+        if var is not None and var.type == "String":
+            try:
+                cores[name] = sl.fmu.getString([var.valueReference])[0]
+            except Exception:           # (fmpy raises on a failed fmi2GetString) not known
+                cores[name] = None
+    return cores
 
 
 def _failure(exc) -> dict:

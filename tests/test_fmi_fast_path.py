@@ -82,7 +82,9 @@ def test_fast_path_gives_the_outputs_of_pythonfmus_path_bit_for_bit(project_fmus
     a, b = off.steps(200), on.steps(200)
     assert len(a[0]) > 10
     assert a == b                       # exact: the same Python code computes both
-    assert off.messages == on.messages
+    # the same messages but for the instance name they start with
+    assert ([(st, m.replace(f"off_{fmu}", "")) for st, m in off.messages]
+            == [(st, m.replace(f"on_{fmu}", "")) for st, m in on.messages])
     off.close(), on.close()
 
 

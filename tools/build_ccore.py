@@ -54,7 +54,16 @@ def build(out: Path = PACKAGE, sanitize: bool = False, quiet: bool = False) -> l
             f"-I{include}", f"-I{CSRC}", str(src), "-o", str(target), "-lm"]
         if not quiet:
             print(" ".join(shlex.quote(c) for c in cmd))
-        subprocess.run(cmd, check=True)
+        # into a new file, then renamed over the old one: a process that has the old module
+        # loaded keeps its mapping intact (writing into the loaded file could crash it)
+        tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+        cmd[cmd.index(str(target))] = str(tmp)
+        try:
+            subprocess.run(cmd, check=True)
+            os.replace(tmp, target)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
         built.append(target)
     return built
 

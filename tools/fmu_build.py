@@ -10,6 +10,12 @@ Steps of :func:`build_fmu` (details in docs/fmu_build.md):
    ``UnitDefinitions`` (SI base-unit exponents, tools/fmu_units.py), checks that every Real
    has a ``unit`` and every variable a ``description``, rebuilds ``ModelStructure`` (Outputs
    and InitialUnknowns), and makes sure there is a ``DefaultExperiment``.
+   The compiled modules of the physics core (``eddybrake/_c*<EXT_SUFFIX>``, built from
+   ``src/eddybrake/csrc`` by tools/build_ccore.py, again here when missing or older than their
+   sources) are shipped in ``resources/eddybrake/`` for this interpreter and platform; the C
+   sources (``csrc/``) and modules built for other interpreters are not (an importing machine
+   cannot rebuild them without a compiler and this Python's headers: where the shipped module
+   does not load it runs the pure-Python reference, src/eddybrake/compiled.py).
 3. The linux64 binary is replaced by the status shim (tools/fmi2_shim/fmi2_status_shim.c,
    compiled with ``cc`` and cached in build/fmi2_shim/), which loads the untouched pythonfmu
    binary shipped next to it as ``pythonfmu-export.so``; ``documentation/index.html`` lists
@@ -41,8 +47,10 @@ INNER_BINARY_NAME = "pythonfmu-export.so"   # must match SHIM_INNER_NAME in the 
 SHIM_MARKER = "fmi2_status_shim.txt"        # must match fmu_common.slave.SHIM_MARKER
 
 try:
+    from tools import build_ccore
     from tools.fmu_units import unit_definitions
 except ImportError:  # run as a script from tools/
+    import build_ccore
     from fmu_units import unit_definitions
 
 # FMI 2.0 order of the children of fmiModelDescription
@@ -99,6 +107,50 @@ def compile_shim(cache_dir: Path = SHIM_CACHE, cc: Optional[str] = None) -> Path
                             f"{result.stderr}")
     os.replace(tmp, target)
     return target
+
+
+# ---------------------------------------------------------------------------- compiled core
+#: Where the compiled modules of the physics core go inside an FMU (next to the Python modules).
+CCORE_RESOURCES = "resources/eddybrake/"
+
+
+def _is_compiled_module(name: str) -> bool:
+    """``resources/eddybrake/_cNAME.<anything>.so`` (for any interpreter) or the C sources."""
+    if not name.startswith(CCORE_RESOURCES):
+        return False
+    rest = name[len(CCORE_RESOURCES):]
+    return rest.startswith("csrc/") or ("/" not in rest and rest.startswith("_c")
+                                        and rest.endswith((".so", ".pyd", ".dylib")))
+
+
+def compiled_modules(package: Path = SRC / "eddybrake") -> list[Path]:
+    """The compiled modules of the physics core for this interpreter
+    (``package/_cNAME<EXT_SUFFIX>``, one per ``csrc/_cNAME.c``), built first (tools/build_ccore.py)
+    when one is missing or older than its source, a header of ``csrc/`` or the build script.
+
+    Raises
+    ------
+    FmuBuildError
+        The C compiler failed (its messages are on stderr) or is missing.
+    """
+    sources = build_ccore.sources()
+    if not sources:
+        return []
+    suffix = sysconfig.get_config_var("EXT_SUFFIX")
+    shared = [*build_ccore.CSRC.glob("*.h"), Path(build_ccore.__file__)]
+    newest_shared = max((p.stat().st_mtime for p in shared), default=0.0)
+    targets = [package / (src.stem + suffix) for src in sources]
+    stale = [t for src, t in zip(sources, targets)
+             if not t.is_file() or t.stat().st_mtime < max(src.stat().st_mtime, newest_shared)]
+    if stale:
+        try:
+            build_ccore.build(package, quiet=True)
+        except subprocess.CalledProcessError as exc:
+            raise FmuBuildError(f"building the compiled physics core failed (exit {exc.returncode}): "
+                                f"{' '.join(map(str, exc.cmd))}") from None
+        except FileNotFoundError as exc:
+            raise FmuBuildError(f"no C compiler for the compiled physics core: {exc}") from None
+    return targets
 
 
 # ---------------------------------------------------------------------------- model description
@@ -338,6 +390,8 @@ def build_fmu(script: Path | str, out_dir: Path | str = REPO / "fmus",
         if not path.exists():
             raise FmuBuildError(f"project file {path} does not exist")
     shim_binary = compile_shim() if shim else None
+    ships_core = (SRC / "eddybrake").resolve() in project_files
+    ccore = compiled_modules() if ships_core else []
 
     added_paths = [str(SRC), str(script.parent)]
     for path in added_paths:
@@ -353,7 +407,7 @@ def build_fmu(script: Path | str, out_dir: Path | str = REPO / "fmus",
                                     f"{type(exc).__name__}: {exc}") from exc
             raw_fmu = Path(raw_fmu)
             target = out_dir / raw_fmu.name
-            _repack(raw_fmu, target, default_experiment, shim_binary)
+            _repack(raw_fmu, target, default_experiment, shim_binary, ccore)
     finally:
         for path in added_paths:
             try:
@@ -384,7 +438,7 @@ def _check_status_variable(xml: bytes) -> None:
 
 
 def _repack(raw_fmu: Path, target: Path, default_experiment: Optional[dict],
-            shim_binary: Optional[Path]) -> None:
+            shim_binary: Optional[Path], ccore: Sequence[Path] = ()) -> None:
     with zipfile.ZipFile(raw_fmu) as zin:
         raw_xml = zin.read("modelDescription.xml")
         if shim_binary is not None:
@@ -399,7 +453,7 @@ def _repack(raw_fmu: Path, target: Path, default_experiment: Optional[dict],
                 name = info.filename
                 if name == "modelDescription.xml" or name.startswith("documentation/"):
                     continue
-                if "/__pycache__/" in name or name.endswith(".pyc"):
+                if "/__pycache__/" in name or name.endswith(".pyc") or _is_compiled_module(name):
                     continue
                 data = zin.read(name)
                 if shim_binary is not None and name == linux_binary:
@@ -407,6 +461,8 @@ def _repack(raw_fmu: Path, target: Path, default_experiment: Optional[dict],
                     zout.write(shim_binary, linux_binary)
                     continue
                 zout.writestr(name, data)
+            for module in ccore:      # this interpreter's build only (see the module docstring)
+                zout.write(module, CCORE_RESOURCES + module.name)
             if shim_binary is not None:
                 zout.writestr(f"resources/{SHIM_MARKER}",
                               "The linux64 binary is the eddybrake FMI status shim "

@@ -84,6 +84,7 @@ class ChaserBody(FmuSlave):
         add("a_m", "output", 0.0, "m", "osculating semi-major axis (0 when mu = 0)")
         add("e", "output", 0.0, "1", "osculating eccentricity (0 when mu = 0)")
         add("i_deg", "output", 0.0, "deg", "osculating inclination (0 when mu = 0)")
+        self.add_physics_core()
         self.model = None
 
     def validate(self):
@@ -100,11 +101,13 @@ class ChaserBody(FmuSlave):
         return None
 
     def _build_model(self, state):
-        return ChaserModel(self.mass_kg, symmetric_tensor(self, "inertia_C"), state,
+        model = ChaserModel(self.mass_kg, symmetric_tensor(self, "inertia_C"), state,
                            coil_offset_C=tuple(self.coil_offset_C), coil_axis_C=tuple(self.coil_axis_C),
                            coil_radius_m=self.coil_radius_m, coil_turns=self.coil_turns,
                            coil_current_A=self.coil_current_A, mu=self.mu_m3_s2,
                            internal_step_s=self.internal_step_s)
+        self.use_core(model)
+        return model
 
     def initialize(self):
         q0 = quat_normalize((self.q0_CN_w, self.q0_CN_x, self.q0_CN_y, self.q0_CN_z))

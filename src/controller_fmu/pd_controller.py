@@ -159,6 +159,7 @@ class PdController(FmuSlave):
             self.add_real(f"chi_{k}", "output", 0.0, "1",
                           f"inaccuracy draw chi_{k} of eq (46) of the sample at t (gains mode: on "
                           f"R_m{k}; maneuvers mode: chi_1..3 on F_mc1, F_mc2, T_mc1)")
+        self.add_physics_core()
         self._controller = None
         self._built_key = None       # (mass, 6 inertia elements, 3 axis components) of the core
         self._valid_key = None       # the same inputs, last validated
@@ -195,6 +196,7 @@ class PdController(FmuSlave):
         controller = Controller(self._params(key))
         if state is not None:
             controller.set_state(state)
+        self.use_core(controller)
         self._controller = controller
         self._built_key = key
 

@@ -19,6 +19,11 @@ What :class:`FmuSlave` adds to ``pythonfmu.Fmi2Slave``
   ``fmi_status`` and returns ``fmi2Error`` to the host.  Without the shim (e.g. the win64
   binary) initialization errors are raised (host sees ``fmi2Fatal``) and step errors give
   ``fmi2Discard``.
+* Which path of the physics core runs (:meth:`FmuSlave.add_physics_core`,
+  :meth:`FmuSlave.use_core`): the String calculated parameter ``physics_core`` (``"compiled"`` or
+  ``"python"``, from the model's ``core``), and the reason of a fall-back to the pure-Python
+  reference logged once per instance (status warning when the compiled module cannot be loaded,
+  status OK when ``EDDYBRAKE_PURE_PYTHON`` asked for it).
 * FMU state (``fmi2GetFMUstate``/``SetFMUstate``/``Serialize``/``DeSerialize``): all declared
   variables plus the model's internal state from :meth:`FmuSlave.get_model_state` (a
   JSON-serialisable deep copy: lists, dicts, floats, ints, strings) and the communication time.
@@ -35,7 +40,7 @@ import sys
 import weakref
 from typing import Any, Callable, Iterable, Optional, Sequence
 
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 FMI_OK = 0
@@ -306,6 +311,41 @@ class FmuSlave(Fmi2Slave):
                                getter=lambda: getattr(self, name),
                                setter=self._scalar_setter(name, causality, int))
         self.register_variable(var, nested=False)
+
+    #: Name of the String variable that tells which path of the physics core runs.
+    PHYSICS_CORE = "physics_core"
+
+    def add_physics_core(self) -> None:
+        """Declare ``physics_core`` (String, calculated parameter, fixed): ``"compiled"`` or
+        ``"python"``, set by :meth:`use_core` when the slave builds its model (at initialization;
+        ``""`` before)."""
+        self.physics_core = ""
+        self._core_logged = False
+        var = String(self.PHYSICS_CORE, causality=Fmi2Causality.calculatedParameter,
+                     variability=Fmi2Variability.fixed, initial=Fmi2Initial.calculated,
+                     description="path of the physics core that runs: compiled (the C module shipped "
+                                 "in resources/eddybrake) or python (the pure-Python reference: the "
+                                 "module cannot be loaded here, or EDDYBRAKE_PURE_PYTHON=1); set at "
+                                 "initialization, the reason of a fall-back is logged once",
+                     getter=lambda: self.physics_core,
+                     setter=lambda value: None)   # calculated: the model decides, not the host
+        self.register_variable(var, nested=False)
+
+    def use_core(self, model) -> None:
+        """After building a model of the physics core: ``physics_core`` is its ``core``
+        (``"compiled"`` or ``"python"``), and the first time this instance runs the Python
+        reference, ``model.core_reason`` is logged (status warning when the compiled module
+        cannot be loaded, OK when the environment or the slave asked for the Python path)."""
+        core = getattr(model, "core", "python")          # TRANSITION: until the models have it
+        self.physics_core = core
+        if core != "compiled" and not self._core_logged:
+            self._core_logged = True
+            from eddybrake import compiled     # shipped beside fmu_common in every FMU
+            reason = getattr(model, "core_reason", "") or "no reason given"
+            forced = compiled.forced_python()
+            self.log(_escape_percent(f"{self.instance_name}: physics core: {reason}"),
+                     Fmi2Status.ok if forced else Fmi2Status.warning,
+                     "logAll" if forced else "logStatusWarning")
 
     # ------------------------------------------------------------------ hooks for subclasses
     def initialize(self) -> None:

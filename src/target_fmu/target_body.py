@@ -115,6 +115,7 @@ class TargetBody(FmuSlave):
         add("a_m", "output", 0.0, "m", "osculating semi-major axis (0 when mu = 0)")
         add("e", "output", 0.0, "1", "osculating eccentricity (0 when mu = 0)")
         add("i_deg", "output", 0.0, "deg", "osculating inclination (0 when mu = 0)")
+        self.add_physics_core()
         self.model = None
 
     def validate(self):
@@ -132,7 +133,7 @@ class TargetBody(FmuSlave):
         return None
 
     def _build_model(self, state):
-        return TargetModel(self.mass_kg, symmetric_tensor(self, "inertia_T"), symmetric_tensor(self, "tensor_T"),
+        model = TargetModel(self.mass_kg, symmetric_tensor(self, "inertia_T"), symmetric_tensor(self, "tensor_T"),
                            self.mu_eff, state, mu=self.mu_m3_s2, gravity=bool(self.gravity_on),
                            gravity_gradient=bool(self.gravity_gradient_on), coil_eddy=bool(self.coil_eddy_on),
                            coil_field=COIL_FIELD[self.coil_field_model],
@@ -140,6 +141,8 @@ class TargetBody(FmuSlave):
                            earth_dipole_A_m2=self.earth_dipole_A_m2, internal_step_s=self.internal_step_s,
                            epoch_jd=2451545.0 + self.epoch_J2000_s / 86400.0, igrf_nmax=self.igrf_nmax,
                            earth_field_rate=bool(self.earth_field_rate_on))
+        self.use_core(model)
+        return model
 
     def initialize(self):
         q0 = quat_normalize((self.q0_TN_w, self.q0_TN_x, self.q0_TN_y, self.q0_TN_z))
