@@ -253,13 +253,17 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     mono_vals = b.values()
     mono_vals = [mono_vals[b.record.index(n)] for n in names]
     order = list(co.order)
+    from orchestrator.run import physics_cores
+    cores = physics_cores(co)              # which path of the physics core the FMUs ran
     for m in masters.values():
         m.terminate()
     return {"case": case, "step_s": h, "steps": steps, "repeats": repeats, "us": us,
             "calls_per_step": calls, "clock_pair_us": c_clock * 1e6, "stub_call_us": c_stub * 1e6,
             "timed_equals_untimed": same_mono, "cosim_equals_monolithic": cosim_vals == mono_vals,
             "max_rel_difference": max(abs(x - y) / max(abs(x), 1e-300) for x, y in zip(cosim_vals, mono_vals)),
-            "fmus": order, "core_from": core_from}
+            "fmus": order, "core_from": core_from, "physics_core": cores,
+            "monolithic_core": {n: getattr(getattr(b, n, None), "core", "python")
+                                for n in ("controller", "target", "chaser") if getattr(b, n, None) is not None}}
 
 
 def derive(r: dict) -> dict:

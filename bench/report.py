@@ -26,6 +26,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 BENCHES = [  # (heading, script and options, extra options for --quick)
+    ("Compiled physics core, Python reference and today's code (`bench/ccore_bench.py`, ariane4)",
+     ["ccore_bench.py"], ["--quick"]),
     ("Physics core (`bench/core_bench.py`)", ["core_bench.py"], []),
     ("The interpreter's build (`bench/interpreter_bench.py`)", ["interpreter_bench.py"],
      ["--steps", "500", "--rounds", "1"]),

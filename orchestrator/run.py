@@ -419,7 +419,8 @@ def physics_cores(master) -> dict:
         var = sl.vars.get("physics_core")
         if var is not None and var.type == "String":
             try:
-                cores[name] = sl.fmu.getString([var.valueReference])[0]
+                value = sl.fmu.getString([var.valueReference])[0]
+                cores[name] = value.decode("utf-8", "replace") if isinstance(value, bytes) else value
             except Exception:           # (fmpy raises on a failed fmi2GetString) not known
                 cores[name] = None
     return cores
