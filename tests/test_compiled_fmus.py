@@ -264,3 +264,25 @@ def test_agreement_tests_under_asan_and_ubsan(tmp_path):
     assert done.returncode == 0, tail
     assert "ERROR: AddressSanitizer" not in tail and "runtime error:" not in tail, tail
     assert " skipped" not in done.stdout.splitlines()[-1], tail
+
+
+# ------------------------------------------------------------------------------------- run.py
+def _summary(tmp: Path, pure_python: bool) -> dict:
+    env = {k: v for k, v in os.environ.items() if k not in ("EDDYBRAKE_PURE_PYTHON", "EDDYBRAKE_CCORE_DIR")}
+    if pure_python:
+        env["EDDYBRAKE_PURE_PYTHON"] = "1"
+    subprocess.run([sys.executable, str(REPO / "orchestrator" / "run.py"), str(REPO / "ssp" / "ariane4.ssp"),
+                    "--stop-time", "3", "--output-dir", str(tmp), "--quiet", "--no-plots"],
+                   check=True, env=env, cwd=str(REPO), timeout=300)
+    return json.loads((tmp / "summary.json").read_text())
+
+
+def test_run_summary_tells_the_path_of_each_fmu(tmp_path):
+    """summary.json's physics_core: each FMU's variable after initialization."""
+    if not (REPO / "ssp" / "ariane4.ssp").is_file():
+        pytest.skip("ssp/ariane4.ssp not built (make ssp)")
+    forced = _summary(tmp_path / "python", pure_python=True)
+    assert forced["physics_core"] == {"controller": "python", "target": "python", "chaser": "python"}
+    need_compiled("run.py on the compiled path")
+    auto = _summary(tmp_path / "auto", pure_python=False)
+    assert auto["physics_core"] == {"controller": "compiled", "target": "compiled", "chaser": "compiled"}
