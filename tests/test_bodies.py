@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 
 import magpylib as magpy
 import numpy as np
@@ -50,6 +51,7 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
+from eddybrake import compiled
 from eddybrake.bodies import ChaserModel, TargetModel
 
 RNG_SEED = 12345
@@ -62,6 +64,14 @@ EPS_CLOSED = 1e-12               # closed forms, relative to the sum of the magn
 EPS_FD = 2e-10                   # finite-difference gradient of magpylib, relative to |Lambda|
 TARGET_MASS = 3000.0             # [kg]
 MU_EFF = 0.95                    # seed 000 eq 5 (SEED-NOTES fact 1)
+
+# The tests that step the models run both cores: the Python reference and the compiled step of
+# eddybrake._cbodies (skipped when it is not built, but it must be under CI; its bit-for-bit
+# agreement with the reference is tests/test_compiled_bodies.py).  The loads, the coil pose and
+# the stage records are the Python reference's own functions.
+_COMPILED_MISSING = compiled.load("_cbodies")[0] is None and not os.environ.get("CI")
+CORES = ["python", pytest.param("compiled", marks=pytest.mark.skipif(
+    _COMPILED_MISSING, reason="eddybrake._cbodies not built (tools/build_ccore.py)"))]
 
 
 # ------------------------------------------------------------------------------------------
@@ -325,14 +335,14 @@ def _truth_loads(r, v, C, w_T, inertia, M_eff, gravity, gg, coil_parts, earth, w
 
 
 def _target(cs, k, gravity=True, gg=True, coil="exact", earth="off", mu=MU, state=None,
-            internal_step_s=1.0):
+            internal_step_s=1.0, core="auto"):
     model = TargetModel(TARGET_MASS, _tup(cs["inertia"][k]), _tup(cs["tensor"][k]), MU_EFF,
                         _state(cs, k) if state is None else state, mu=mu, gravity=gravity,
                         gravity_gradient=gg, coil_eddy=coil != "off",
                         coil_field="exact" if coil == "off" else coil,
                         earth_field="off" if earth == "off" else "dipole",
                         earth_dipole_A_m2=EARTH_M, earth_field_rate=earth == "dipole+rate",
-                        internal_step_s=internal_step_s)
+                        internal_step_s=internal_step_s, core=core)
     model.set_coil(_tup(cs["c"][k]), _tup(cs["v_c"][k]), _tup(cs["axis_raw"][k]), float(cs["NI"][k]),
                    cs["radius"], _tup(cs["w_C"][k]))
     return model
@@ -534,16 +544,17 @@ RK4_W = (1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0)      # seed 000 eqs 89-93
 
 
 def _record_stages(model):
-    """Wrap ``model.loads`` (the callback ``step`` hands to RK4) to record every stage."""
+    """Wrap ``model.stage_loads`` (what the RK4 callback of ``step`` evaluates at every stage;
+    Python core) to record every stage."""
     calls = []
-    inner = model.loads
+    inner = model.stage_loads
 
     def recorder(t, s):
         out = inner(t, s)
-        calls.append((t, tuple(s), out))
+        calls.append((t, tuple(s), out[0:2]))
         return out
 
-    model.loads = recorder
+    model.stage_loads = recorder
     return calls
 
 
@@ -566,7 +577,7 @@ def test_reaction_is_minus_rk4_average_of_stage_coil_loads(cases, k):
     """
     cs = cases
     t0, h = 100.0, 2.0
-    model = _target(cs, k, True, True, "exact", "dipole", internal_step_s=1.0)
+    model = _target(cs, k, True, True, "exact", "dipole", internal_step_s=1.0, core="python")
     calls = _record_stages(model)
     model.step(t0, h)
     n_sub, dt = 2, 1.0
@@ -611,6 +622,11 @@ def test_reaction_is_minus_rk4_average_of_stage_coil_loads(cases, k):
     assert np.linalg.norm(np.array(model.B_coil_N) - B_acc) <= tol_B
     assert np.linalg.norm(np.array(model.T_eddy_T) - TT_acc) <= tol_TT
     assert np.linalg.norm(F_acc) > 1e3 * tol_F and np.linalg.norm(T_acc) > 1e3 * tol_T
+    if not _COMPILED_MISSING:       # the compiled step: the same outputs, bit for bit
+        other = _target(cs, k, True, True, "exact", "dipole", internal_step_s=1.0, core="compiled")
+        other.step(t0, h)
+        for name in ("state", "F_tc_avg_N", "T_tc_avg_N", "F_eddy_N", "B_coil_N", "T_eddy_T"):
+            assert getattr(other, name) == getattr(model, name), name
 
 
 @pytest.mark.parametrize("stage", [0, 1, 2, 3])
@@ -626,10 +642,10 @@ def test_reaction_balance_at_each_stage(cases, stage):
     """
     cs = cases
     k = 11
-    model = _target(cs, k, False, False, "exact", "off", internal_step_s=1.0)
+    model = _target(cs, k, False, False, "exact", "off", internal_step_s=1.0, core="python")
     model.set_coil(_tup(cs["c"][k]), _tup(cs["v_c"][k]), _tup(cs["axis_raw"][k]),
                    float(cs["NI"][k]), cs["radius"], (0.0, 0.0, 0.0))
-    inner = model.loads
+    inner = model.stage_loads
     seen = []
 
     def isolate(t, s):
@@ -637,10 +653,10 @@ def test_reaction_balance_at_each_stage(cases, stage):
         if i % 4 != stage:
             s = tuple(s[0:10]) + (0.0, 0.0, 0.0)
         out = inner(t, s)
-        seen.append((t, tuple(s), out))
+        seen.append((t, tuple(s), out[0:2]))
         return out
 
-    model.loads = isolate
+    model.stage_loads = isolate
     t0, h = 0.0, 1.0
     model.step(t0, h)
     assert len(seen) == 4
@@ -663,7 +679,8 @@ def test_reaction_balance_at_each_stage(cases, stage):
     assert np.linalg.norm(tot) <= 1e-12 * scale
 
 
-def test_momentum_balance_target_plus_chaser_over_a_step(cases):
+@pytest.mark.parametrize("core", CORES)
+def test_momentum_balance_target_plus_chaser_over_a_step(cases, core):
     """End to end, public API only: the target steps with the coil, the chaser applies the
     reactions F_tc_avg, T_tc_avg over the same step (eq 13, 15); no gravity (mu = 0), both
     bodies at rest in translation, the coil static (chaser rate 0).  Then
@@ -690,12 +707,12 @@ def test_momentum_balance_target_plus_chaser_over_a_step(cases):
     r_t = c + rel
     st0 = _tup(np.concatenate([r_t, np.zeros(3), cs["q"][k], cs["w_T"][k]]))
     target = TargetModel(m_t, _tup(cs["inertia"][k]), _tup(cs["tensor"][k]), MU_EFF, st0, mu=0.0,
-                         coil_field="exact")
+                         coil_field="exact", core=core)
     axis_C = R_c.T @ cs["axis"][k]
     chaser = ChaserModel(m_c, _tup(np.diag([1e12, 1.1e12, 1.2e12])),
                          _tup(np.concatenate([r_c, np.zeros(3), q_c, np.zeros(3)])),
                          coil_offset_C=_tup(off_C), coil_axis_C=_tup(axis_C), coil_radius_m=cs["radius"],
-                         coil_turns=500.0, coil_current_A=float(cs["NI"][k]) / 500.0, mu=0.0)
+                         coil_turns=500.0, coil_current_A=float(cs["NI"][k]) / 500.0, mu=0.0, core=core)
     target.set_coil(chaser.coil_centre_N(), chaser.coil_velocity_N(), chaser.coil_axis_N(),
                     500.0 * chaser.coil_current_A, chaser.coil_radius_m, chaser.omega_CN_N())
     h = 1.0
@@ -752,12 +769,12 @@ def chaser_cases():
                 F_tc=F_tc, T_tc=T_tc, current=current)
 
 
-def _chaser(cc, k, mu=MU):
+def _chaser(cc, k, mu=MU, core="auto"):
     s = _tup(np.concatenate([cc["r"][k], cc["v"][k], cc["q"][k], cc["w"][k]]))
     model = ChaserModel(1402.0, ((1631.0, 12.0, -5.0), (12.0, 1500.0, 3.0), (-5.0, 3.0, 1200.0)), s,
                         coil_offset_C=_tup(cc["off"][k]), coil_axis_C=_tup(cc["axis_raw"][k]),
                         coil_radius_m=1.65, coil_turns=500.0, coil_current_A=float(cc["current"][k]),
-                        mu=mu)
+                        mu=mu, core=core)
     model.set_inputs(_tup(cc["F_man"][k]), _tup(cc["T_man"][k]), _tup(cc["F_tc"][k]), _tup(cc["T_tc"][k]))
     return model, s
 
@@ -789,7 +806,8 @@ def test_chaser_loads_vs_numpy(chaser_cases, mu):
         assert np.linalg.norm(np.array(T) - T_ref) <= EPS_CLOSED * sT
 
 
-def test_chaser_coil_outputs_vs_scipy(chaser_cases):
+@pytest.mark.parametrize("core", CORES)
+def test_chaser_coil_outputs_vs_scipy(chaser_cases, core):
     """coil_centre_N = r + R off; coil_velocity_N = v + (R omega) x (R off); coil_axis_N =
     R axis/|axis|; omega_CN_N = R omega; coil_moment_N = N I pi a^2 coil_axis_N.
 
@@ -800,7 +818,7 @@ def test_chaser_coil_outputs_vs_scipy(chaser_cases):
     """
     cc = chaser_cases
     for k in range(cc["n"]):
-        model, _ = _chaser(cc, k)
+        model, _ = _chaser(cc, k, core=core)
         R = _dcm(cc["q"][k])
         lever = R @ cc["off"][k]
         w_N = R @ cc["w"][k]
@@ -821,11 +839,12 @@ def test_chaser_coil_outputs_vs_scipy(chaser_cases):
         assert np.linalg.norm(np.array(model.coil_moment_N()) - mom * axis_ref) <= EPS_CLOSED * abs(mom)
 
 
-def test_chaser_step_constant_force_no_gravity(chaser_cases):
+@pytest.mark.parametrize("core", CORES)
+def test_chaser_step_constant_force_no_gravity(chaser_cases, core):
     """mu = 0, constant force and zero torque: RK4 is exact for v' = F/m, r'' = F/m:
     v1 = v0 + F h/m, r1 = r0 + v0 h + F h^2/(2m), to 8 ulps of the stored v and r."""
     cc = chaser_cases
-    model, s = _chaser(cc, 5, mu=0.0)
+    model, s = _chaser(cc, 5, mu=0.0, core=core)
     model.set_inputs(_tup(cc["F_man"][5]), (0.0, 0.0, 0.0), _tup(cc["F_tc"][5]), (0.0, 0.0, 0.0))
     # no torque at all: T_tc = 0, but the lever x F_tc torque remains; check translation only
     h = 3.0
@@ -887,7 +906,8 @@ def test_eddy_power_is_dissipative(q, w_T, w_C, direction, axis, dist, L, exact)
     assert T_N @ (C @ w_T) <= 1e-12 * np.linalg.norm(T_N) * np.linalg.norm(w_T)
 
 
-def test_chaser_plain_rk4_is_exact_enough_at_the_orbital_rate():
+@pytest.mark.parametrize("core", CORES)
+def test_chaser_plain_rk4_is_exact_enough_at_the_orbital_rate(core):
     """ChaserModel integrates with the paper's plain RK4 by default (conserve_invariants=False).
     Justification, checked here on the conservation law it would otherwise enforce: a torque-free
     chaser (no maneuvers, no reactions; point-mass gravity exerts no torque) of the Agora inertia
@@ -910,7 +930,8 @@ def test_chaser_plain_rk4_is_exact_enough_at_the_orbital_rate():
 
     k0, h0 = invariants(state0)
     for conserve in (False, True):
-        m = ChaserModel(1402.0, inertia, state0, conserve_invariants=conserve)
+        m = ChaserModel(1402.0, inertia, state0, conserve_invariants=conserve, core=core)
+        assert m.core == core
         assert m.conserve_invariants is conserve
         for k in range(10_000):
             m.step(float(k), 1.0)
