@@ -318,11 +318,13 @@ def rk4(f: Callable[[float, tuple[float, ...]], Sequence[float]], t: float,
         If ``f`` returns a sequence of another length than ``y``.
     """
     y = tuple(y)
-    k1 = f(t, y)
-    k2 = f(t + 0.5 * h, rk4_stage(y, 0.5 * h, k1))
-    k3 = f(t + 0.5 * h, rk4_stage(y, 0.5 * h, k2))
-    k4 = f(t + h, rk4_stage(y, h, k3))
-    return rk4_combine(y, h, k1, k2, k3, k4)
+    ks: list[Sequence[float]] = []
+    for c, _, _ in RK4_STAGES:
+        k = f(t + c * h, rk4_stage(y, c * h, ks[-1]) if ks else y)
+        if len(k) != len(y):
+            raise ValueError(f"rk4: f returned {len(k)} values for a state of {len(y)}")
+        ks.append(k)
+    return rk4_combine(y, h, *ks)
 
 
 RK4_STAGES = ((0.0, 1.0, 1.0 / 6.0), (0.5, 2.0, 2.0 / 6.0), (0.5, 2.0, 2.0 / 6.0),
@@ -337,9 +339,9 @@ RK4_WEIGHTS = tuple(w for _, _, w in RK4_STAGES)
 
 
 def rk4_stage(y: Sequence[float], ch: float, k: Sequence[float]) -> tuple[float, ...]:
-    """``y + ch k``, the argument of the next RK4 stage (``ch`` = ``h/2`` or ``h``); ``ValueError``
-    if the lengths differ."""
-    return tuple([a + ch * b for a, b in zip(y, k, strict=True)])
+    """``y + ch k``: the argument of the next RK4 stage (``ch`` = ``c h`` of :data:`RK4_STAGES`,
+    ``h/2`` or ``h``)."""
+    return tuple([a + ch * b for a, b in zip(y, k)])
 
 
 def rk4_combine(y: Sequence[float], h: float, k1: Sequence[float], k2: Sequence[float],
@@ -347,14 +349,15 @@ def rk4_combine(y: Sequence[float], h: float, k1: Sequence[float], k2: Sequence[
     """``y + h/6 (k1 + 2 (k2 + k3) + k4)``: the RK4 result from the four stage derivatives."""
     h6 = h / 6.0
     return tuple([a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
-                  for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4, strict=True)])
+                  for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)])
 
 
-def with_unit_quaternion(state: Sequence[float]) -> State:
+def with_unit_quaternion(state: State) -> State:
     """The state with its quaternion ``state[6:10]`` scaled to unit norm, ``q (1/|q|)``
     (a zero quaternion gives ``ZeroDivisionError``; :func:`rk4_step` checks before)."""
-    n = 1.0 / quat_norm(state[6:10])
-    return (*state[0:6], state[6] * n, state[7] * n, state[8] * n, state[9] * n, *state[10:13])
+    q = state[6:10]
+    n = 1.0 / quat_norm(q)
+    return state[0:6] + (q[0] * n, q[1] * n, q[2] * n, q[3] * n) + state[10:13]
 
 
 def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
@@ -440,6 +443,7 @@ def rk4_step(state: State, t: float, h: float, mass_kg: float, inertia_B: Mat3,
         raise ValueError(f"h must be > 0 s, got {h}")
     if not mass_kg > 0.0:
         raise ValueError(f"mass_kg must be > 0 kg, got {mass_kg}")
+    state = tuple(state)
     q = state[6:10]
     n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
     if not n2 > 0.0:
