@@ -3,16 +3,24 @@
 Pure CPython (``math`` only), plain floats and tuples: this runs inside the FMUs at every step.
 
 Exact loop
-    :func:`loop_field`, :func:`loop_field_and_jacobian` (the hot path; one coil's constants
-    held by :func:`loop_field_and_jacobian_fn`), :func:`loop_field_cyl`,
-    :func:`loop_field_cyl_derivatives`: the field of an N-turn filamentary circular loop from the
-    complete elliptic integrals (Simpson et al. 2001), written so that no cancellation occurs near
-    the axis, in the far field or near the wire (Ortner et al. 2023), and evaluated with one
-    Bartky/Bulirsch AGM iteration shared by the field and all its derivatives.
+    :func:`loop_field_and_jacobian` (B and its Jacobian; the models' hot path),
+    :func:`loop_field`, :func:`loop_field_cyl`, :func:`loop_field_cyl_derivatives`: the field of
+    an N-turn filamentary circular loop from the complete elliptic integrals (Simpson et al.
+    2001), written so that no cancellation occurs near the axis, in the far field or near the
+    wire (Ortner et al. 2023), and evaluated with one Bartky/Bulirsch AGM iteration shared by
+    the field and all its derivatives.
 Dipole
-    :func:`dipole_field`, :func:`dipole_field_and_jacobian`: seed 000 eq (72) and its gradient.
+    :func:`dipole_field_and_jacobian`, :func:`dipole_field`: seed 000 eq (72) and its gradient.
 Helpers
     :func:`loop_moment` (``m = N I pi a^2 n``), :func:`elliptic_ke` (K(m), E(m) without scipy).
+
+One function per equation (docs/physics/coil.md, "Implementation"): :func:`_cel_uv` (the AGM),
+:func:`_kernel_all` (field and derivatives in cylindrical components), :func:`_pose` (the point
+in the loop's frame), :func:`_loop_field_and_jacobian` (Cartesian B and Lambda, the axis and
+far-field branches) with the coil's :func:`_loop_constants`, :func:`loop_moment`,
+:func:`dipole_field_and_jacobian`; the other public functions are these with their constants
+computed or a part of their result.  csrc/coil_field.h is their C mirror, operation for
+operation (tests/test_compiled_coil.py: equal bits).
 
 The Jacobian convention is ``Lambda[i][j] = dB_i/dx_j`` [T/m]; in vacuum it is symmetric
 (curl-free) and traceless (divergence-free), so the transposed convention is the same matrix.
