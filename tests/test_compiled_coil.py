@@ -260,3 +260,14 @@ def test_moment_and_constants_invalid_input_nonzero_status(args):
             coil._loop_constants(*args[:3])
         with pytest.raises(ValueError, match="coil_field status"):
             _ccoil.loop_constants(*args[:3])
+
+
+def test_int_inputs_same_bits():
+    """Python ints where floats are expected (exact in doubles): the same bits."""
+    args = (500, 115, 2, (0, 0, 0), (0, 0, 1), (1, 2, 3))
+    for point in [(1, 2, 3), (0, 0, 5), (3, 0, 0), (10 ** 12, 0, 1)]:
+        args = args[:5] + (point,)
+        assert _bits(_ccoil.loop_field_and_jacobian(*args)) == \
+            _bits(coil.loop_field_and_jacobian(*args))
+    assert _bits(_ccoil.dipole_field_and_jacobian((1, 2, 3), (4, 5, 6))) == \
+        _bits(coil.dipole_field_and_jacobian((1, 2, 3), (4, 5, 6)))
