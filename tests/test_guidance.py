@@ -4,11 +4,16 @@ Truths: a numpy/scipy implementation of eqs (35)-(41) written from the paper (sc
 the attitudes), finite differences along propagated motions, brute-force numerical integration of
 the delayed zero-order-hold signal, scipy.integrate for the sampled-data loop, numpy.roots, and
 analytic results for constant maneuvers.
+
+The controller tests run on both cores (``core`` fixture): the Python reference and the compiled
+step of eddybrake._ccontroller (skipped when it is not built, failing then under ``CI``); their
+bit-for-bit agreement is tests/test_compiled_controller.py.
 """
 from __future__ import annotations
 
 import json
 import math
+import os
 import random
 
 import numpy as np
@@ -16,10 +21,24 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
+from eddybrake import compiled
 from eddybrake import guidance as g
 from eddybrake.guidance import (Controller, ControllerParams, DelayLine, Sensed, StepOutput)
 
 RNG_SEED = 12345
+
+
+@pytest.fixture(params=["python", "compiled"])
+def core(request):
+    """The Controller core a test runs on; 'compiled' skips (fails under CI) when the module
+    eddybrake._ccontroller cannot be loaded."""
+    if request.param == "compiled":
+        module, reason = compiled.load("_ccontroller")
+        if module is None:
+            if os.environ.get("CI") and not compiled.forced_python():
+                pytest.fail(f"CI: the compiled module is required: {reason}")
+            pytest.skip(reason)
+    return request.param
 
 
 # ----------------------------------------------------------------------------------------------
@@ -205,7 +224,9 @@ def test_kernels_agree_with_guidance_errors():
                 e = g.pointing_error_vector(u, m)
                 assert err.eps_theta == pytest.approx(np.linalg.norm(e), abs=1e-13)
         assert g.distance_error(rn, 10.0) == pytest.approx(err.eps_r, abs=1e-14)
-        assert g.distance_error_rate(r, rd, 10.0) == pytest.approx(err.eps_r_dot, abs=1e-14)
+        assert g.distance_error_rate(u, rd, 10.0) == pytest.approx(err.eps_r_dot, abs=1e-14)
+        assert g.distance_error_rate(u, rd, 10.0, "literal") == pytest.approx(
+            np.linalg.norm(rd) / 10.0, rel=1e-15)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -482,33 +503,33 @@ PARAMS = dict(tau_m1=20.0, tau_m2=2000.0, tau_m3=700.0, tau_m4=2.0, tau_m5=0.5,
               coil_axis_C=(1.0, 0.0, 0.0), delay_s=1.3, chi_cm=0.01, seed=7)
 
 
-def test_determinism_and_state_restore_mid_run():
+def test_determinism_and_state_restore_mid_run(core):
     """Same seed -> identical outputs; save (through JSON) at step 20, restore into a fresh
     controller -> bit-identical continuation."""
     hs = [0.7, 1.0, 0.4]
-    a, _ = run(Controller(PARAMS), 0.0, 50, hs)
-    b, _ = run(Controller(PARAMS), 0.0, 50, hs)
+    a, _ = run(Controller(PARAMS, core=core), 0.0, 50, hs)
+    b, _ = run(Controller(PARAMS, core=core), 0.0, 50, hs)
     assert a == b
-    c1 = Controller(PARAMS)
+    c1 = Controller(PARAMS, core=core)
     first, t_mid = run(c1, 0.0, 20, hs)
     saved = json.loads(json.dumps(c1.get_state()))
     rest1 = [c1.step(t, h, trajectory_state(t)) for t, h in zip(
         np.cumsum([t_mid] + [hs[(20 + k) % 3] for k in range(29)]).tolist(),
         [hs[(20 + k) % 3] for k in range(30)])]
-    c2 = Controller(PARAMS)
+    c2 = Controller(PARAMS, core=core)
     c2.set_state(saved)
     assert c2.last_output == first[-1]
     rest2 = [c2.step(o.t, o.h, trajectory_state(o.t)) for o in rest1]
     assert rest1 == rest2
     assert first + rest1 == a  # same as the uninterrupted run
     # a different seed gives a different sequence
-    d, _ = run(Controller(dict(PARAMS, seed=8)), 0.0, 5, hs)
+    d, _ = run(Controller(dict(PARAMS, seed=8), core=core), 0.0, 5, hs)
     assert d[0].chi != a[0].chi
 
 
-def test_chi_is_eq46_from_stdlib_random():
+def test_chi_is_eq46_from_stdlib_random(core):
     """The five draws per sample are sqrt(3)(2 RND - 1) chi_cm from random.Random(seed)."""
-    ctrl = Controller(PARAMS)
+    ctrl = Controller(PARAMS, core=core)
     outs, _ = run(ctrl, 0.0, 10, [1.0])
     ref = random.Random(PARAMS["seed"])
     for o in outs:
@@ -529,11 +550,11 @@ def test_chi_statistics():
 
 
 @pytest.mark.parametrize("mode", g.INACCURACY_MODES)
-def test_inaccuracy_modes_with_no_delay(mode):
+def test_inaccuracy_modes_with_no_delay(mode, core):
     """delay 0: executed = command of t with (1+chi_i) on each gain (eq 44) or on each maneuver
     (eq 47), against the numpy truth (1e-10 relative)."""
     p = dict(PARAMS, delay_s=0.0, chi_cm=0.05, inaccuracy_mode=mode)
-    ctrl = Controller(p)
+    ctrl = Controller(p, core=core)
     gains = np.asarray(g.nominal_gains((20.0, 2000.0, 700.0, 2.0, 0.5)))
     inertia = ControllerParams().inertia_C
     for k in range(5):
@@ -553,8 +574,8 @@ def test_inaccuracy_modes_with_no_delay(mode):
             np.testing.assert_allclose(got, e, rtol=1e-10, atol=1e-12 * np.linalg.norm(e))
 
 
-def test_no_delay_no_inaccuracy_executes_command():
-    ctrl = Controller(dict(PARAMS, delay_s=0.0, chi_cm=0.0))
+def test_no_delay_no_inaccuracy_executes_command(core):
+    ctrl = Controller(dict(PARAMS, delay_s=0.0, chi_cm=0.0), core=core)
     for k in range(5):
         o = ctrl.step(0.5 * k, 0.5, trajectory_state(0.5 * k))
         assert o.F_mc1_N == pytest.approx(o.F_mc1_cmd_N, abs=1e-15)
@@ -562,9 +583,9 @@ def test_no_delay_no_inaccuracy_executes_command():
         assert o.T_mc1_C == pytest.approx(o.T_mc1_cmd_C, abs=1e-15)
 
 
-def test_delay_through_controller_is_2h_exact():
+def test_delay_through_controller_is_2h_exact(core):
     """delay = 2 h: the executed maneuver over [t_k, t_k + h] is the command of t_{k-2}."""
-    ctrl = Controller(dict(PARAMS, delay_s=2.0, chi_cm=0.0))
+    ctrl = Controller(dict(PARAMS, delay_s=2.0, chi_cm=0.0), core=core)
     outs = [ctrl.step(float(k), 1.0, trajectory_state(float(k))) for k in range(8)]
     for k, o in enumerate(outs):
         exp = outs[k - 2].F_mc1_cmd_N if k >= 2 else (0.0, 0.0, 0.0)
@@ -580,12 +601,12 @@ def constant_state():
 
 
 @pytest.mark.parametrize("delay", [0.0, 1.5, 2.0])
-def test_delta_v_constant_maneuver(delay):
+def test_delta_v_constant_maneuver(delay, core):
     """eq 42, hand-integrated: a constant command starts at delay and runs to T:
     dv = (|F1| + |F2|)/m (T - delay) + |T|/(d_th m)(T - delay); combined: |F1 + F2| =
     sqrt(|F1|^2 + |F2|^2) since F1 is perpendicular to F2.  Tolerance 1e-12 relative."""
     p = dict(PARAMS, delay_s=delay, chi_cm=0.0, d_th_m=1.65)
-    ctrl = Controller(p)
+    ctrl = Controller(p, core=core)
     s = constant_state()
     hs = [1.0, 0.5, 0.25, 1.25]
     t = 0.0
@@ -603,12 +624,12 @@ def test_delta_v_constant_maneuver(delay):
     assert o.dv_combined < o.dv_printed
 
 
-def test_delta_v_integrates_norm_not_norm_of_average():
+def test_delta_v_integrates_norm_not_norm_of_average(core):
     """Commands alternate sign each step and the delay is h/2: the executed average over a step
     is ~0, but int |F| dt is not.  Truth: brute-force integral of |y(t)| on a fine grid."""
     h, delay = 1.0, 0.5
     ctrl = Controller(dict(PARAMS, delay_s=delay, chi_cm=0.0, tau_m3=math.inf,
-                           tau_m4=math.inf, tau_m5=math.inf))
+                           tau_m4=math.inf, tau_m5=math.inf), core=core)
     u = np.array([0.6, -0.48, 0.64])
     s_far = Sensed(tuple(12.0 * u), (0, 0, 0), (0, 0, 0), (0, 0, 0), (1, 0, 0, 0), (0, 0, 0),
                    (1, 0, 0, 0), (0, 0, 0))
@@ -625,8 +646,8 @@ def test_delta_v_integrates_norm_not_norm_of_average():
     assert np.linalg.norm(o.F_mc1_N) < 1e-12 * np.linalg.norm(values[0])
 
 
-def test_step_rejects_time_going_back():
-    ctrl = Controller(PARAMS)
+def test_step_rejects_time_going_back(core):
+    ctrl = Controller(PARAMS, core=core)
     ctrl.step(0.0, 1.0, trajectory_state(0.0))
     with pytest.raises(ValueError, match=r"t must be >= 1.0 s"):
         ctrl.step(0.5, 1.0, trajectory_state(0.5))
@@ -669,8 +690,8 @@ def test_parameter_combinations_and_unknown_names():
     Controller(dict(tau_m3=math.inf))  # inf switches a term off
 
 
-def test_state_is_plain_data():
-    ctrl = Controller(PARAMS)
+def test_state_is_plain_data(core):
+    ctrl = Controller(PARAMS, core=core)
     run(ctrl, 0.0, 3, [1.0])
     state = ctrl.get_state()
 
@@ -802,8 +823,9 @@ def test_polynomial_roots_against_numpy():
 
 
 # ----------------------------------------------------------------------------------------------
-# the unrolled hot path (guidance_errors, Controller.step) against the composed kernels, bit
-# for bit: a refactoring check of the same arithmetic, the physics truths are the tests above
+# guidance_errors and Controller.step against the same composition written out here from the
+# vec.py operations, the kernels and DelayLine, bit for bit: a check of the composition (which
+# kernel, which frame, which order), the physics truths are the tests above
 # ----------------------------------------------------------------------------------------------
 
 def bits(x):
@@ -876,7 +898,7 @@ def edge_sensed(rng, k):
 @pytest.mark.parametrize("law", g.POINTING_LAWS)
 @pytest.mark.parametrize("mode", g.EPS_R_DOT_MODES)
 def test_guidance_errors_bits_match_composed_kernels(law, mode):
-    """The scalar-unrolled guidance_errors gives the bits of the kernels it writes out."""
+    """guidance_errors gives the bits of the kernels composed as written here."""
     rng = np.random.default_rng(RNG_SEED)
     for k in range(300):
         s = edge_sensed(rng, k)
@@ -933,17 +955,16 @@ class ComposedController:
 @pytest.mark.parametrize("law", g.POINTING_LAWS)
 @pytest.mark.parametrize("inaccuracy", g.INACCURACY_MODES)
 @pytest.mark.parametrize("delay,chi_cm", [(0.0, 0.0), (2.0, 0.01), (1.3, 0.2), (2.0, 0.0)])
-def test_step_bits_match_composed_controller(law, inaccuracy, delay, chi_cm):
-    """Controller.step (maneuvers, delay line and averages written out) gives the bits of the
-    same step composed from the public pieces: outputs, delay-line state and random stream,
-    over uniform and varying steps."""
+def test_step_bits_match_composed_controller(law, inaccuracy, delay, chi_cm, core):
+    """Controller.step (either core) gives the bits of the step composed here from the public
+    pieces: outputs, delay-line state and random stream, over uniform and varying steps."""
     params = dict(pointing_law=law, inaccuracy_mode=inaccuracy, delay_s=delay, chi_cm=chi_cm,
                   seed=3, eps_r_dot_mode="literal" if delay == 1.3 else "derivative",
                   desired_angle_rad=0.2 if law == "linear2d" else 0.0,
                   coil_axis_C=(1.0, 0.0, 0.0),
                   inertia_C=random_inertia(np.random.default_rng(RNG_SEED)),
                   tau_m3=math.inf if chi_cm == 0.2 else 700.0)
-    fast, ref = Controller(params), ComposedController(params)
+    fast, ref = Controller(params, core=core), ComposedController(params)
     hs = [1.0] if delay == 2.0 else [0.7, 1.0, 0.25, 1.9]
     t = 0.0
     for k in range(60):
@@ -954,12 +975,12 @@ def test_step_bits_match_composed_controller(law, inaccuracy, delay, chi_cm):
     assert bits(fast.get_state()[6:8]) == bits((ref.rng.getstate(), ref.line.get_state()))
 
 
-def test_sensed_check_names_the_field():
+def test_sensed_check_names_the_field(core):
     """The one-sum finiteness check: every non-finite component of every field is reported
     with the field's name and value; finite values whose sum overflows pass; a field that is
     too short is named too."""
     s = trajectory_state(3.0)
-    ctrl = Controller(PARAMS)
+    ctrl = Controller(PARAMS, core=core)
     for name in Sensed._fields:
         size = len(getattr(s, name))
         for i in range(size):

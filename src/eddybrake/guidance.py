@@ -32,8 +32,9 @@ from dataclasses import dataclass, fields
 from math import atan2, cos, floor, isfinite, pi, sqrt
 from typing import NamedTuple, Sequence
 
+from . import compiled
 from .vec import (Mat3, Quat, Vec3, add, cross, dot, mat_vec, norm, quat_conj, quat_mul,
-                  quat_rotate, scale)
+                  quat_rotate, scale, sub, unit)
 
 __all__ = [
     "POINTING_LAWS", "EPS_R_DOT_MODES", "INACCURACY_MODES", "COMMAND_WIDTH",
@@ -136,11 +137,12 @@ def distance_error(r_norm: float, d: float) -> float:
     return (r_norm - d) / d
 
 
-def distance_error_rate(r: Vec3, r_dot: Vec3, d: float, mode: str = "derivative") -> float:
+def distance_error_rate(u_r: Vec3, r_dot: Vec3, d: float, mode: str = "derivative") -> float:
     """Rate of the distance error, two readings of seed 000 eq (37).
 
     .. math::
-        \\dot\\epsilon_r = \\frac{\\vec r\\cdot\\dot{\\vec r}}{|\\vec r|\\,d}
+        \\dot\\epsilon_r = \\frac{\\vec u_r\\cdot\\dot{\\vec r}}{d}
+        = \\frac{\\vec r\\cdot\\dot{\\vec r}}{|\\vec r|\\,d}
         \\quad\\text{(``"derivative"``, exact time derivative of eq 35)}, \\qquad
         \\dot\\epsilon_r = \\frac{|\\dot{\\vec r}|}{d}
         \\quad\\text{(``"literal"``, eq 37 as printed, never negative)}
@@ -149,8 +151,9 @@ def distance_error_rate(r: Vec3, r_dot: Vec3, d: float, mode: str = "derivative"
 
     Parameters
     ----------
-    r, r_dot : Vec3
-        Relative position [m] and velocity [m/s] of the target w.r.t. the chaser (any frame).
+    u_r, r_dot : Vec3
+        Unit line of sight chaser -> target and relative velocity [m/s] of the target w.r.t.
+        the chaser (same frame, any).
     d : float
         Desired distance [m].
     mode : {"derivative", "literal"}
@@ -161,7 +164,7 @@ def distance_error_rate(r: Vec3, r_dot: Vec3, d: float, mode: str = "derivative"
         :math:`\\dot\\epsilon_r` [1/s].
     """
     if mode == "derivative":
-        return dot(r, r_dot) / (norm(r) * d)
+        return dot(u_r, r_dot) / d
     if mode == "literal":
         return norm(r_dot) / d
     raise ValueError(f"eps_r_dot_mode must be one of {EPS_R_DOT_MODES}, got {mode!r}")
@@ -447,7 +450,8 @@ def draw_chi(rng: random.Random, chi_cm: float) -> float:
     .. math:: \\chi = \\sqrt 3\\,(2\\,\\mathrm{RND} - 1)\\,\\chi_{cm}
 
     seed 000 eq (46): uniform on :math:`[-\\sqrt3\\chi_{cm}, \\sqrt3\\chi_{cm}]`, so mean 0 and
-    RMS :math:`\\chi_{cm}` (eq 45).  RND is ``rng.random()``.
+    RMS :math:`\\chi_{cm}` (eq 45).  RND is ``rng.random()``; evaluated as
+    :math:`(\\sqrt 3\\chi_{cm})(2\\,\\mathrm{RND} - 1)` (the controller's bits).
 
     Parameters
     ----------
@@ -461,7 +465,7 @@ def draw_chi(rng: random.Random, chi_cm: float) -> float:
     float
         :math:`\\chi` [-].
     """
-    return _SQRT3 * (2.0 * rng.random() - 1.0) * chi_cm
+    return _SQRT3 * chi_cm * (2.0 * rng.random() - 1.0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -526,91 +530,51 @@ def guidance_errors(s: Sensed, coil_axis_C: Vec3, d: float, theta_d: float = 0.0
     -------
     GuidanceErrors
     """
-    # Written out on scalars on purpose (hot path: once per controller step).  Each block is the
-    # vec.py / kernel expression named in its comment with the same floating-point operations
-    # in the same order, so the bits are those of the kernels (test_guidance_errors_bits_*).
+    # The C mirror (csrc/_ccontroller.c, guidance_errors) performs these operations in this order.
     r_t, v_t, r_c, v_c, q_CN, omega_CN_C, q_TN, omega_TN_T = s
-    rx, ry, rz = r_t[0] - r_c[0], r_t[1] - r_c[1], r_t[2] - r_c[2]          # r = sub(r_t, r_c)
-    vx, vy, vz = v_t[0] - v_c[0], v_t[1] - v_c[1], v_t[2] - v_c[2]          # r_dot
-    r_norm = sqrt(rx * rx + ry * ry + rz * rz)
+    r = sub(r_t, r_c)                                 # relative position, target w.r.t. chaser
+    r_dot = sub(v_t, v_c)
+    r_norm = norm(r)
     if r_norm == 0.0:
         raise ValueError("sensed relative position r_TN_N - r_CN_N must be non-zero, got 0 m")
     inv_r = 1.0 / r_norm
-    u_r = ux, uy, uz = inv_r * rx, inv_r * ry, inv_r * rz                # scale(1/|r|, r)
-    u_dot_v = ux * vx + uy * vy + uz * vz                                   # dot(u_r, r_dot)
-    # u_r_dot = scale(1/|r|, sub(r_dot, scale(dot(u_r, r_dot), u_r)))
-    udx, udy, udz = (inv_r * (vx - u_dot_v * ux), inv_r * (vy - u_dot_v * uy),
-                     inv_r * (vz - u_dot_v * uz))
-    # m_hat = quat_rotate(q_CN, coil_axis_C), omega_c_N = quat_rotate(q_CN, omega_CN_C)
-    qw, qx, qy, qz = q_CN
-    a0, a1, a2 = coil_axis_C
-    tx, ty, tz = 2.0 * (qy * a2 - qz * a1), 2.0 * (qz * a0 - qx * a2), 2.0 * (qx * a1 - qy * a0)
-    mx = a0 + qw * tx + qy * tz - qz * ty
-    my = a1 + qw * ty + qz * tx - qx * tz
-    mz = a2 + qw * tz + qx * ty - qy * tx
-    a0, a1, a2 = omega_CN_C
-    tx, ty, tz = 2.0 * (qy * a2 - qz * a1), 2.0 * (qz * a0 - qx * a2), 2.0 * (qx * a1 - qy * a0)
-    omega_c_N = wx, wy, wz = (a0 + qw * tx + qy * tz - qz * ty, a1 + qw * ty + qz * tx - qx * tz,
-                              a2 + qw * tz + qx * ty - qy * tx)
-    otx, oty, otz = quat_rotate(q_TN, omega_TN_T)                           # omega_t_N
+    u_r = scale(inv_r, r)
+    u_r_dot = scale(inv_r, sub(r_dot, scale(dot(u_r, r_dot), u_r)))
+    m_hat = quat_rotate(q_CN, coil_axis_C)            # coil axis in N
+    omega_c = quat_rotate(q_CN, omega_CN_C)         # chaser inertial rate in N
+    omega_t = quat_rotate(q_TN, omega_TN_T)       # target inertial rate in N
+    q_NC = quat_conj(q_CN)                            # quat_rotate(q_NC, .): N -> C components
 
-    eps_r = (r_norm - d) / d
-    if eps_r_dot_mode == "derivative":
-        eps_r_dot = u_dot_v / d
-    elif eps_r_dot_mode == "literal":
-        eps_r_dot = sqrt(vx * vx + vy * vy + vz * vz) / d                  # norm(r_dot) / d
-    else:
-        raise ValueError(f"eps_r_dot_mode must be one of {EPS_R_DOT_MODES}, "
-                         f"got {eps_r_dot_mode!r}")
-
-    ex, ey, ez = my * uz - mz * uy, mz * ux - mx * uz, mx * uy - my * ux     # e = m_hat x u_r
-    e_norm = sqrt(ex * ex + ey * ey + ez * ez)
-    m_dot_u = mx * ux + my * uy + mz * uz        # dot(m_hat, u_r), bitwise = dot(u_r, m_hat)
-    psi = atan2(e_norm, m_dot_u)
-    # m_hat_dot = omega_c x m_hat
-    mdx, mdy, mdz = wy * mz - wz * my, wz * mx - wx * mz, wx * my - wy * mx
-    q_NC = (q_CN[0], -q_CN[1], -q_CN[2], -q_CN[3])   # quat_rotate(q_NC, .) = quat_rotate_inv(q_CN, .)
+    eps_r = distance_error(r_norm, d)                                       # eq 35
+    eps_r_dot = distance_error_rate(u_r, r_dot, d, eps_r_dot_mode)          # eq 37
     if pointing_law == "cosine":
-        eps_theta = cos(theta_d) - m_dot_u                                  # eq 36
-        eps_theta_dot = (-(mdx * ux + mdy * uy + mdz * uz)                  # eq 38
-                         - (udx * mx + udy * my + udz * mz))
-        ax, ay, az = quat_rotate(q_NC, (ex, ey, ez))                        # axis in C
-        p_C = (eps_theta * ax, eps_theta * ay, eps_theta * az)
-        d_C = (eps_theta_dot * ax, eps_theta_dot * ay, eps_theta_dot * az)
+        eps_theta = pointing_error_cosine(u_r, m_hat, theta_d)             # eq 36
+        eps_theta_dot = pointing_error_rate_cosine(u_r, u_r_dot, m_hat, omega_c)   # eq 38
+        axis_C = quat_rotate(q_NC, pointing_error_vector(u_r, m_hat))      # m_hat x u_r, eq 41
+        p_C = scale(eps_theta, axis_C)
+        d_C = scale(eps_theta_dot, axis_C)
     elif pointing_law == "linear2d":
-        m_hat = (mx, my, mz)
-        eps_theta = pointing_error_linear2d(u_r, m_hat, theta_d)
-        eps_theta_dot = pointing_error_rate_linear2d((rx, ry, rz), (vx, vy, vz), m_hat,
-                                                     (mdx, mdy, mdz))
-        kx, ky, kz = quat_rotate(q_NC, _Z_N)
-        p_C = (eps_theta * kx, eps_theta * ky, eps_theta * kz)
-        d_C = (eps_theta_dot * kx, eps_theta_dot * ky, eps_theta_dot * kz)
+        eps_theta = pointing_error_linear2d(u_r, m_hat, theta_d)           # eq 52
+        eps_theta_dot = pointing_error_rate_linear2d(r, r_dot, m_hat, cross(omega_c, m_hat))
+        k_C = quat_rotate(q_NC, _Z_N)                                      # eq 57 axis
+        p_C = scale(eps_theta, k_C)
+        d_C = scale(eps_theta_dot, k_C)
     elif pointing_law == "vector":
         if theta_d != 0.0:
             raise ValueError("desired_angle_rad must be 0 rad with pointing_law 'vector', "
                              f"got {theta_d}")
-        # e_dot = add(cross(m_hat_dot, u_r), cross(m_hat, u_r_dot)), pointing_error_rate_vector
-        edx = (mdy * uz - mdz * uy) + (my * udz - mz * udy)
-        edy = (mdz * ux - mdx * uz) + (mz * udx - mx * udz)
-        edz = (mdx * uy - mdy * ux) + (mx * udy - my * udx)
-        eps_theta = e_norm
-        eps_theta_dot = (ex * edx + ey * edy + ez * edz) / e_norm if e_norm > 0.0 else 0.0
-        p_C = quat_rotate(q_NC, (ex, ey, ez))
-        d_C = quat_rotate(q_NC, (edx, edy, edz))
+        e = pointing_error_vector(u_r, m_hat)
+        e_dot = pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c)
+        eps_theta = norm(e)                                                # |e| = sin psi
+        eps_theta_dot = dot(e, e_dot) / eps_theta if eps_theta > 0.0 else 0.0   # d|e|/dt
+        p_C = quat_rotate(q_NC, e)
+        d_C = quat_rotate(q_NC, e_dot)
     else:
         raise ValueError(f"pointing_law must be one of {POINTING_LAWS}, got {pointing_law!r}")
-
-    # eps_a: relative_attitude_angle(q_CN, q_TN), quat_mul(quat_conj(q_CN), q_TN)
-    pw, px, py, pz = q_NC
-    qw, qx, qy, qz = q_TN
-    aw = pw * qw - px * qx - py * qy - pz * qz
-    ax = pw * qx + px * qw + py * qz - pz * qy
-    ay = pw * qy - px * qz + py * qw + pz * qx
-    az = pw * qz + px * qy - py * qx + pz * qw
-    eps_a = 2.0 * atan2(sqrt(ax * ax + ay * ay + az * az), abs(aw))
     return _tuple_new(GuidanceErrors, (
-        r_norm, u_r, omega_c_N, eps_r, eps_r_dot, eps_theta, eps_theta_dot, psi, eps_a,
-        (otx - wx, oty - wy, otz - wz), sqrt(wx * wx + wy * wy + wz * wz), p_C, d_C))
+        r_norm, u_r, omega_c, eps_r, eps_r_dot, eps_theta, eps_theta_dot,
+        pointing_angle(u_r, m_hat), relative_attitude_angle(q_CN, q_TN),
+        sub(omega_t, omega_c), norm(omega_c), p_C, d_C))
 
 
 def nominal_gains(tau_m: Sequence[float]) -> tuple[float, float, float, float, float]:
@@ -646,9 +610,99 @@ def maneuvers(err: GuidanceErrors, gains: Sequence[float], mass_kg: float, d: fl
             torque_mc1(inertia_C, r4, r5, err.p_C, err.d_C))
 
 
+def inaccurate_gains(gains: Sequence[float], chi: Sequence[float]
+                     ) -> tuple[float, float, float, float, float]:
+    """The issued gains of seed 000 eq (44): :math:`R_{mi}(1 + \\chi_i)`, i = 1..5.
+
+    Parameters
+    ----------
+    gains : sequence of 5 floats
+        Nominal gains R_m1..R_m5 (:func:`nominal_gains`).
+    chi : sequence of 5 floats
+        This sample's draws of eq (46).
+
+    Returns
+    -------
+    tuple of 5 floats
+    """
+    return (gains[0] * (1.0 + chi[0]), gains[1] * (1.0 + chi[1]), gains[2] * (1.0 + chi[2]),
+            gains[3] * (1.0 + chi[3]), gains[4] * (1.0 + chi[4]))
+
+
+def inaccurate_maneuvers(nominal: tuple[Vec3, Vec3, Vec3], chi: Sequence[float]
+                         ) -> tuple[Vec3, Vec3, Vec3]:
+    """The issued maneuvers of seed 000 eq (47): :math:`(1 + \\chi_i)` on F_mc1, F_mc2, T_mc1.
+
+    Parameters
+    ----------
+    nominal : (Vec3, Vec3, Vec3)
+        F_mc1, F_mc2, T_mc1 of :func:`maneuvers` with the nominal gains.
+    chi : sequence of >= 3 floats
+        This sample's draws of eq (46); the first three are used.
+
+    Returns
+    -------
+    (Vec3, Vec3, Vec3)
+    """
+    f1, f2, tq = nominal
+    return scale(1.0 + chi[0], f1), scale(1.0 + chi[1], f2), scale(1.0 + chi[2], tq)
+
+
+def delta_v(pieces: Sequence[tuple[float, Sequence[float]]], mass_kg: float,
+            d_th_m: float) -> tuple[float, float]:
+    """Delta-V of seed 000 eq (42) over the executed maneuvers of one interval.
+
+    .. math:: \\Delta V = \\int \\frac{|\\vec F_{mc1}| + |\\vec F_{mc2}|}{m_c}\\,dt
+        + \\int \\frac{|\\vec T_{mc1}|}{d_{th}\\,m_c}\\,dt
+
+    (as printed), and the same with :math:`|\\vec F_{mc1} + \\vec F_{mc2}|` in place of the
+    sum of the two force norms (the thrusters execute the total force).  The integrals are exact
+    over piecewise-constant maneuvers.
+
+    Parameters
+    ----------
+    pieces : sequence of (duration [s], 9 floats)
+        The executed signal as :meth:`DelayLine.pieces` returns it: F_mc1 [N], F_mc2 [N],
+        T_mc1 [N m] held for each duration.
+    mass_kg : float
+        Chaser mass m_c [kg].
+    d_th_m : float
+        Thruster lever arm d_th [m].
+
+    Returns
+    -------
+    (float, float)
+        Delta-V as printed and with the combined force [m/s].
+    """
+    f1 = f2 = f12 = tq = 0.0
+    for dur, v in pieces:
+        f1 += dur * norm((v[0], v[1], v[2]))
+        f2 += dur * norm((v[3], v[4], v[5]))
+        f12 += dur * norm((v[0] + v[3], v[1] + v[4], v[2] + v[5]))
+        tq += dur * norm((v[6], v[7], v[8]))
+    inv_m = 1.0 / mass_kg
+    dv_torque = tq * inv_m / d_th_m
+    return (f1 + f2) * inv_m + dv_torque, f12 * inv_m + dv_torque
+
+
 # --------------------------------------------------------------------------------------------
 # zero-order hold + pure delay
 # --------------------------------------------------------------------------------------------
+
+def hold_average(pieces: Sequence[tuple[float, Sequence[float]]], duration: float,
+                 width: int = COMMAND_WIDTH) -> tuple[float, ...]:
+    """Average over an interval of ``duration`` [s] of a signal given as constant pieces.
+
+    .. math:: \\bar y = \\frac{1}{T}\\sum_k \\Delta t_k\\,\\vec y_k
+
+    (the zero part of the signal contributes nothing).  ``pieces`` as :meth:`DelayLine.pieces`.
+    """
+    acc = [0.0] * width
+    for dur, val in pieces:
+        acc = [a + dur * v for a, v in zip(acc, val)]
+    inv = 1.0 / duration
+    return tuple([a * inv for a in acc])
+
 
 class DelayLine:
     """Zero-order-held command samples seen through a pure delay, with exact interval averages.
@@ -662,8 +716,8 @@ class DelayLine:
     exactly (the impulse over the interval is preserved), seed 000 eq (47).  ``delay_s`` is any
     value >= 0, not tied to the sample step.  :meth:`release` forgets what no query starting at
     or after a time can need, so memory stays bounded by about ``delay_s / h + 2`` samples.
-    :meth:`Controller.step` performs push / pieces / release on the line's own lists, written
-    out on its hot path (same operations and checks; the state stays the line's).
+    The compiled controller (csrc/_ccontroller.c) holds its own copy of this line with the same
+    operations and the same :meth:`get_state` format.
 
     Parameters
     ----------
@@ -699,7 +753,7 @@ class DelayLine:
         if self._t_first is None:
             self._t_first = float(t)
         self._times.append(float(t))
-        self._values.append(tuple(float(x) for x in command))
+        self._values.append(tuple(map(float, command)))
 
     def pieces(self, t0: float, t1: float) -> list[tuple[float, tuple[float, ...]]]:
         """The delayed signal on [t0, t1] as ``(duration [s], value)`` pieces of constant value.
@@ -733,12 +787,7 @@ class DelayLine:
         """Average of the delayed held signal over [t0, t1] (its value at t0 if t1 == t0)."""
         if t1 == t0:
             t1 = t0 + 1e-12 * max(1.0, abs(t0))
-        acc = [0.0] * self.width
-        for dur, val in self.pieces(t0, t1):
-            for i in range(self.width):
-                acc[i] += dur * val[i]
-        inv = 1.0 / (t1 - t0)
-        return tuple(a * inv for a in acc)
+        return hold_average(self.pieces(t0, t1), t1 - t0, self.width)
 
     def release(self, t: float) -> None:
         """Forget samples that no query starting at or after ``t`` [s] can need."""
@@ -928,12 +977,24 @@ def _output_from_plain(values: Sequence) -> StepOutput:
 
 
 class Controller:
-    """The sampled PD controller of seed 000 eqs (34)-(47) (plain Python; the FMU wraps it).
+    """The sampled PD controller of seed 000 eqs (34)-(47) (what the controller FMU wraps).
 
     Parameters
     ----------
     params : ControllerParams or mapping
         Validated at construction (``ValueError`` naming the parameter).
+    core : {"auto", "compiled", "python"}
+        Which implementation runs :meth:`step`: the compiled module ``eddybrake._ccontroller``
+        (csrc/_ccontroller.c, the same operations in the same order, tested bit for bit equal
+        by tests/test_compiled_controller.py) or this module's Python reference.  ``"auto"``:
+        compiled when it can be loaded (see :mod:`eddybrake.compiled`).
+
+    Attributes
+    ----------
+    core : str
+        ``"compiled"`` or ``"python"``: what runs.
+    core_reason : str
+        Why the Python reference runs (one line for a log), ``""`` when compiled.
 
     Notes
     -----
@@ -948,9 +1009,15 @@ class Controller:
        Delta-V integrals of eq (42) are accumulated exactly over the pieces of that interval.
 
     Communication points must not go back: ``t >= t_prev + h_prev`` (1e-9 relative slack).
+
+    With the compiled core the evolving state (delay line, Delta-V sums, step bookkeeping)
+    lives in the compiled object; the random generator stays this object's ``random.Random``
+    (the compiled step calls its ``random()`` five times where :meth:`step` draws).  A
+    compiled step that returns a nonzero status has changed nothing; the step is then re-run by
+    the Python reference, which raises its own ``ValueError``.
     """
 
-    def __init__(self, params: ControllerParams | dict | None = None):
+    def __init__(self, params: ControllerParams | dict | None = None, core: str = "auto"):
         if params is None:
             params = ControllerParams()
         elif not isinstance(params, ControllerParams):
@@ -962,28 +1029,27 @@ class Controller:
             params = ControllerParams(**params)
         params.validate()
         self.params = params
-        a = params.coil_axis_C
-        n = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
-        self._axis_C: Vec3 = (a[0] / n, a[1] / n, a[2] / n)
+        self._axis_C: Vec3 = unit(params.coil_axis_C)
         self._inertia: Mat3 = tuple(tuple(float(x) for x in row) for row in params.inertia_C)
         self._gains = nominal_gains((params.tau_m1, params.tau_m2, params.tau_m3,
                                      params.tau_m4, params.tau_m5))
         self._rng = random.Random(params.seed)
+        # the evolving state of the Python reference (with the compiled core: its copy, loaded
+        # from the compiled object by _pull before use and stored back by _push)
         self._delay = DelayLine(params.delay_s, COMMAND_WIDTH)
         self._t_next: float | None = None
         self._n_steps = 0
         self._dv_printed = 0.0
         self._dv_combined = 0.0
         self._last: StepOutput | None = None
-        # per-step constants of :meth:`step` (one unpack instead of ~20 attribute lookups);
-        # the products are those step's formulas evaluate first, so hoisting them is exact
-        md = params.mass_kg * params.desired_distance_m          # m_c d of eqs 39, 40
-        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = self._inertia
-        self._step_constants = (
+        module, self.core_reason = compiled.select("_ccontroller", core)
+        self._core = None if module is None else module.Controller(
             self._axis_C, params.desired_distance_m, params.desired_angle_rad,
-            params.pointing_law, params.eps_r_dot_mode, md, md * self._gains[2], self._gains,
-            i00, i01, i02, i10, i11, i12, i20, i21, i22, _SQRT3 * params.chi_cm,
-            params.inaccuracy_mode == "gains", 1.0 / params.mass_kg, params.d_th_m)
+            POINTING_LAWS.index(params.pointing_law), EPS_R_DOT_MODES.index(params.eps_r_dot_mode),
+            params.mass_kg, self._inertia, self._gains, params.chi_cm,
+            INACCURACY_MODES.index(params.inaccuracy_mode), params.d_th_m, params.delay_s,
+            StepOutput)
+        self.core = "python" if self._core is None else "compiled"
 
     # -- the control evaluation ---------------------------------------------------------
 
@@ -1010,10 +1076,22 @@ class Controller:
         -------
         StepOutput
         """
-        # Hot path (once per macro step, 10^6-10^7 times a run): maneuvers(), DelayLine.push /
-        # .pieces / .release and the averaging are written out on scalars here, with the same
-        # floating-point operations in the same order as those functions (the bits are checked
-        # against them by tests/test_guidance.py), and the same checks and error messages.
+        core = self._core
+        if core is None:
+            return self._step_reference(t, h, sensed)
+        out = core.step(t, h, sensed, self._rng.random)
+        if out is None:   # nonzero status, nothing changed: the reference raises its error
+            self._pull()
+            try:
+                out = self._step_reference(t, h, sensed)
+            finally:
+                self._push()
+        self._last = out
+        return out
+
+    def _step_reference(self, t: float, h: float, sensed: Sensed) -> StepOutput:
+        """:meth:`step` in Python: the reference the compiled step follows operation for
+        operation (csrc/_ccontroller.c, ``controller_step``)."""
         if not (isfinite(t) and isfinite(h) and h > 0.0):
             raise ValueError(f"h must be > 0 s and t, h finite, got t={t!r}, h={h!r}")
         t_next = self._t_next
@@ -1021,109 +1099,42 @@ class Controller:
         if t_next is not None and t < t_next and t < t_next - 1e-9 * max(1.0, abs(t)):
             raise ValueError(f"t must be >= {t_next} s (end of the previous step), got {t}")
         _check_sensed(sensed)
-        (axis_C, d, theta_d, law, mode, md, k3, (g1, g2, g3, g4, g5), i00, i01, i02, i10, i11, i12,
-         i20, i21, i22, c, gains_mode, inv_m, d_th) = self._step_constants
-        (_, (ux, uy, uz), (wx, wy, wz), eps_r, eps_r_dot, eps_theta, eps_theta_dot, psi, eps_a,
-         (adx, ady, adz), omega_c, (px, py, pz), (dx, dy, dz)) = guidance_errors(
-            sensed, axis_C, d, theta_d, law, mode)
-
-        # nominal maneuvers, eqs 39-41 (force_mc1, force_mc2, torque_mc1 with the nominal gains)
-        cx, cy, cz = wy * uz - wz * uy, wz * ux - wx * uz, wx * uy - wy * ux   # omega_c x u_r
-        k1 = md * (g1 * eps_r + g2 * eps_r_dot)
-        f1 = (k1 * ux, k1 * uy, k1 * uz)
-        f2 = (k3 * cx, k3 * cy, k3 * cz)
-        bx, by, bz = g4 * px + g5 * dx, g4 * py + g5 * dy, g4 * pz + g5 * dz
-        tq = (i00 * bx + i01 * by + i02 * bz, i10 * bx + i11 * by + i12 * bz,
-              i20 * bx + i21 * by + i22 * bz)
-
-        # inaccuracy, eqs 44-46: five draws chi_i = sqrt(3) chi_cm (2 RND - 1) every sample
-        rnd = self._rng.random
-        chi = (c * (2.0 * rnd() - 1.0), c * (2.0 * rnd() - 1.0), c * (2.0 * rnd() - 1.0),
-               c * (2.0 * rnd() - 1.0), c * (2.0 * rnd() - 1.0))
-        if gains_mode and c == 0.0:
-            # chi_i = +-0 exactly: 1 + chi_i = 1 and R_mi (1 + chi_i) = R_mi, bit for bit
-            command = f1 + f2 + tq
-        elif gains_mode:
-            # the same three maneuvers with the issued gains R_mi (1 + chi_i)
-            j1, j2, j3, j4, j5 = (g1 * (1.0 + chi[0]), g2 * (1.0 + chi[1]), g3 * (1.0 + chi[2]),
-                                  g4 * (1.0 + chi[3]), g5 * (1.0 + chi[4]))
-            k1 = md * (j1 * eps_r + j2 * eps_r_dot)
-            k2 = md * j3
-            bx, by, bz = j4 * px + j5 * dx, j4 * py + j5 * dy, j4 * pz + j5 * dz
-            command = (k1 * ux, k1 * uy, k1 * uz, k2 * cx, k2 * cy, k2 * cz,
-                       i00 * bx + i01 * by + i02 * bz, i10 * bx + i11 * by + i12 * bz,
-                       i20 * bx + i21 * by + i22 * bz)
+        p = self.params
+        d = p.desired_distance_m
+        # 1. control variables and nominal maneuvers, eqs 34-41
+        err = guidance_errors(sensed, self._axis_C, d, p.desired_angle_rad, p.pointing_law,
+                              p.eps_r_dot_mode)
+        nominal = maneuvers(err, self._gains, p.mass_kg, d, self._inertia)
+        # 2. five draws every sample (eq 46) and the issued command (eq 44 or 47)
+        rng, chi_cm = self._rng, p.chi_cm
+        chi = (draw_chi(rng, chi_cm), draw_chi(rng, chi_cm), draw_chi(rng, chi_cm),
+               draw_chi(rng, chi_cm), draw_chi(rng, chi_cm))
+        if chi_cm == 0.0:
+            issued = nominal        # chi_i = +-0: 1 + chi_i = 1 exactly, either mode
+        elif p.inaccuracy_mode == "gains":
+            issued = maneuvers(err, inaccurate_gains(self._gains, chi), p.mass_kg, d,
+                               self._inertia)
         else:
-            # (1 + chi_i) on the maneuvers (eq 47): scale(1 + chi_i, .) of F_mc1, F_mc2, T_mc1
-            j1, j2, j3 = 1.0 + chi[0], 1.0 + chi[1], 1.0 + chi[2]
-            command = (j1 * f1[0], j1 * f1[1], j1 * f1[2], j2 * f2[0], j2 * f2[1], j2 * f2[2],
-                       j3 * tq[0], j3 * tq[1], j3 * tq[2])
-
-        # DelayLine.push(t, command)
+            issued = inaccurate_maneuvers(nominal, chi)
+        # 3.-4. hold and delay (eq 47): the executed maneuvers over [t, t + h] and eq (42)
         line = self._delay
-        times, values = line._times, line._values
-        if times and not t > times[-1]:
-            raise ValueError(f"sample time t must be > {times[-1]} s (last sample), got {t}")
-        if line._t_first is None:
-            line._t_first = float(t)
-        times.append(float(t))
-        values.append(command)
-        # DelayLine.pieces(t, t1) (t1 >= t since h > 0), each piece accumulated at once: the
-        # impulse of the executed maneuvers and the Delta-V integrals of eq (42)
+        line.push(t, issued[0] + issued[1] + issued[2])
         t1 = t + h
-        horizon = line._horizon
-        if horizon is not None and t < horizon and t < horizon - 1e-9 * max(1.0, abs(t)):
-            raise ValueError(f"interval start t0 must be >= {horizon} s (released), got {t}")
-        s0 = t - line.delay_s
-        s1 = t1 - line.delay_s
-        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
-        dv_f1 = dv_f2 = dv_f12 = dv_t = 0.0
-        n = len(times)
-        for k in range(n):
-            a = times[k]
-            if a >= s1:
-                break
-            b = times[k + 1] if k + 1 < n else s1
-            lo = a if a > s0 else s0
-            hi = b if b < s1 else s1
-            if hi > lo:
-                dur = hi - lo
-                v0, v1, v2, v3, v4, v5, v6, v7, v8 = values[k]
-                a0 += dur * v0
-                a1 += dur * v1
-                a2 += dur * v2
-                a3 += dur * v3
-                a4 += dur * v4
-                a5 += dur * v5
-                a6 += dur * v6
-                a7 += dur * v7
-                a8 += dur * v8
-                dv_f1 += dur * sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-                dv_f2 += dur * sqrt(v3 * v3 + v4 * v4 + v5 * v5)
-                sx, sy, sz = v0 + v3, v1 + v4, v2 + v5
-                dv_f12 += dur * sqrt(sx * sx + sy * sy + sz * sz)
-                dv_t += dur * sqrt(v6 * v6 + v7 * v7 + v8 * v8)
-        # DelayLine.release(t1)
-        drop = 0
-        while drop + 1 < n and times[drop + 1] <= s1:
-            drop += 1
-        if drop:
-            del times[:drop]
-            del values[:drop]
-        if horizon is None or t1 > horizon:
-            line._horizon = float(t1)
-
-        inv_h = 1.0 / h
-        dv_torque = dv_t * inv_m / d_th
-        self._dv_printed += (dv_f1 + dv_f2) * inv_m + dv_torque
-        self._dv_combined += dv_f12 * inv_m + dv_torque
+        pieces = line.pieces(t, t1)
+        line.release(t1)
+        executed = hold_average(pieces, h)
+        dv_printed, dv_combined = delta_v(pieces, p.mass_kg, p.d_th_m)
+        self._dv_printed += dv_printed
+        self._dv_combined += dv_combined
         self._t_next = t1
         self._n_steps += 1
+        (_, _, _, eps_r, eps_r_dot, eps_theta, eps_theta_dot, psi, eps_a, eps_a_dot_N, omega_c,
+         _, _) = err
+        f1, f2, tq = nominal
         out = _tuple_new(StepOutput, (
-            t, h, eps_r, eps_r_dot, eps_theta, eps_theta_dot, psi, eps_a,
-            sqrt(adx * adx + ady * ady + adz * adz), omega_c, f1, f2, tq,
-            (a0 * inv_h, a1 * inv_h, a2 * inv_h), (a3 * inv_h, a4 * inv_h, a5 * inv_h),
-            (a6 * inv_h, a7 * inv_h, a8 * inv_h), chi, self._dv_printed, self._dv_combined))
+            t, h, eps_r, eps_r_dot, eps_theta, eps_theta_dot, psi, eps_a, norm(eps_a_dot_N),
+            omega_c, f1, f2, tq, executed[0:3], executed[3:6], executed[6:9], chi,
+            self._dv_printed, self._dv_combined))
         self._last = out
         return out
 
@@ -1134,13 +1145,27 @@ class Controller:
 
     # -- state save / restore -----------------------------------------------------------
 
+    def _pull(self) -> None:
+        """Compiled core: load its evolving state into the Python reference's attributes."""
+        (self._t_next, self._n_steps, self._dv_printed, self._dv_combined,
+         delay_state) = self._core.get_state()
+        self._delay.set_state(delay_state)
+
+    def _push(self) -> None:
+        """Compiled core: store the Python reference's evolving state into it."""
+        self._core.set_state(self._t_next, self._n_steps, self._dv_printed, self._dv_combined,
+                             self._delay.get_state())
+
     def get_state(self) -> tuple:
         """Snapshot of everything that evolves, as plain tuples/lists/floats/ints/None.
 
         ``(tag, version, t_next, n_steps, dv_printed, dv_combined, rng_state, delay_state,
         last_output)``; JSON-serialisable, and :meth:`set_state` accepts it back with lists in
-        place of tuples.  Parameters are not part of the state.
+        place of tuples.  Parameters are not part of the state; the format is the same with
+        either core, so a state moves between the two.
         """
+        if self._core is not None:
+            self._pull()
         return (_STATE_TAG, _STATE_VERSION, self._t_next, self._n_steps, self._dv_printed,
                 self._dv_combined, self._rng.getstate(), self._delay.get_state(),
                 None if self._last is None else tuple(self._last))
@@ -1165,6 +1190,8 @@ class Controller:
         self._dv_printed = float(dv_printed)
         self._dv_combined = float(dv_combined)
         self._last = None if last is None else _output_from_plain(last)
+        if self._core is not None:
+            self._push()
 
 
 # --------------------------------------------------------------------------------------------

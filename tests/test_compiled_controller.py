@@ -1,0 +1,312 @@
+"""The compiled controller step (csrc/_ccontroller.c, module eddybrake._ccontroller) gives the
+Python reference's bits.
+
+_ccontroller.c mirrors eddybrake.guidance function for function (guidance_errors and its
+kernels, maneuvers, inaccurate_gains / inaccurate_maneuvers, draw_chi, DelayLine push / pieces /
+release, hold_average, delta_v, Controller._step_reference) in the same operation order, built
+with -ffp-contract=off (tools/build_ccore.py), with Python's own float semantics where C's differ
+(math.atan2's special values, float ``%``) and the same libm.  The inaccuracy draws come from the
+controller's own random.Random in both cores.  So outputs and states must be EQUAL, bit for bit
+(compared as packed doubles: -0.0 != 0.0, NaN == NaN), not merely close; no comparison here needs
+a tolerance.
+
+Covered: >= 1000 random sensed states over every switch combination (pointing law, eps_r_dot
+mode, inaccuracy mode, chi_cm 0 / small / large, delay 0 / = h / fractional / many samples,
+theta_d 0 / -0 / signed, an infinite tau, coil axes, full inertias, varying steps, large t), with
+exact edge geometries mixed in; get_state / set_state through JSON mid-run; moving a state between
+the cores mid-run; every rejected step (the C returns a status and the Python reference raises its
+ValueError, with the same message and no trace in the state or the random stream); the core
+selection (``core``, ``EDDYBRAKE_PURE_PYTHON``).
+
+Skips when the module is not built (``.venv/bin/python tools/build_ccore.py``) and fails when the
+environment variable ``CI`` is set.  Runs against the sanitizer build too (``EDDYBRAKE_CCORE_DIR``,
+tests/test_compiled_fmus.py).
+"""
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import random
+import struct
+
+import pytest
+
+from eddybrake import compiled
+from eddybrake import guidance as g
+from eddybrake.guidance import Controller, Sensed, StepOutput
+
+_ccontroller, _reason = compiled.load("_ccontroller")
+if _ccontroller is None:
+    if os.environ.get("CI") and not compiled.forced_python():
+        raise RuntimeError(f"CI: the compiled module is required: {_reason}")
+    pytest.skip(_reason, allow_module_level=True)
+
+SEED = 20240617
+DELAYS = (0.0, 1.0, 2.5, 9.7)      # none, one step, fractional, ~10-40 samples held (growth)
+CHI_CMS = (0.0, 0.01, 0.3)
+STEPS_PER_RUN = 10
+STEP_SIZES = ((1.0,), (0.7, 1.0, 0.25, 1.9), (0.5,))
+
+
+def bits(x):
+    """Exact identity of nested data: floats as packed doubles (-0.0 != 0.0, NaN == NaN)."""
+    if isinstance(x, (tuple, list)):
+        return tuple(bits(v) for v in x)
+    if isinstance(x, float):
+        return struct.pack("<d", x)
+    return x
+
+
+def outcome(ctrl, t, h, s):
+    """bits() of the step's output, or the type and message of what it raised."""
+    try:
+        out = ctrl.step(t, h, s)
+    except (ValueError, ZeroDivisionError) as exc:
+        return type(exc), str(exc)
+    assert type(out) is StepOutput
+    return bits(out)
+
+
+def unit_quat(rng):
+    q = [rng.gauss(0.0, 1.0) for _ in range(4)]
+    n = math.sqrt(sum(x * x for x in q))
+    return tuple(x / n for x in q)
+
+
+def random_inertia(rng):
+    """A random symmetric positive definite inertia [kg m^2] (diagonal plus products)."""
+    d = [rng.uniform(1500.0, 2500.0) for _ in range(3)]
+    xy, xz, yz = (rng.uniform(-100.0, 100.0) for _ in range(3))
+    return ((d[0], xy, xz), (xy, d[1], yz), (xz, yz, d[2]))
+
+
+def random_sensed(rng, k, axis_C):
+    """Random sensed state: chaser anywhere to GEO, target ~10 m away in any direction, any
+    attitudes, rates to ~0.2 rad/s; every few states an exact edge: coil axis exactly on the line
+    of sight (e = 0), planar geometry, zero relative velocity and rates (signed zeros), identity
+    quaternions, target exactly on z of the chaser (linear2d's singular line of sight)."""
+    r_c = tuple(rng.uniform(-4.2e7, 4.2e7) for _ in range(3))
+    v_c = tuple(rng.uniform(-8e3, 8e3) for _ in range(3))
+    rel = [rng.gauss(0.0, 1.0) for _ in range(3)]
+    n = math.sqrt(sum(x * x for x in rel))
+    dist = rng.uniform(5.0, 15.0)
+    rel = tuple(dist * x / n for x in rel)
+    s = Sensed(tuple(a + b for a, b in zip(r_c, rel)),
+               tuple(v + rng.gauss(0.0, 0.3) for v in v_c), r_c, v_c, unit_quat(rng),
+               tuple(rng.gauss(0.0, 0.05) for _ in range(3)), unit_quat(rng),
+               tuple(rng.gauss(0.0, 0.2) for _ in range(3)))
+    kind = k % 9
+    if kind == 1:      # coil axis exactly on the line of sight: m_hat x u_r = 0
+        s = s._replace(q_CN=(1.0, 0.0, 0.0, 0.0), r_CN_N=(0.0, 0.0, 0.0),
+                       r_TN_N=tuple(10.0 * a for a in axis_C))
+    elif kind == 3:    # planar, no relative motion, zero rates with signed zeros
+        s = s._replace(r_TN_N=(s.r_CN_N[0] + 8.0, s.r_CN_N[1] - 6.0, s.r_CN_N[2]),
+                       v_TN_N=s.v_CN_N, omega_CN_C=(0.0, -0.0, 0.0), q_TN=s.q_CN,
+                       omega_TN_T=(-0.0, 0.0, -0.0))
+    elif kind == 5:    # identity / signed-zero quaternions
+        s = s._replace(q_CN=(-0.0, 0.0, -0.0, 1.0), q_TN=(1.0, -0.0, 0.0, 0.0))
+    elif kind == 7:    # lists, as the FMU passes them
+        s = Sensed(*(list(f) for f in s))
+    elif kind == 8 and k % 27 == 8:   # target on z of N from the chaser: linear2d raises
+        s = s._replace(r_TN_N=(s.r_CN_N[0], s.r_CN_N[1], s.r_CN_N[2] + 10.0))
+    return s
+
+
+def combos():
+    """Every switch combination, with the scalar parameters varied along."""
+    rng = random.Random(SEED)
+    axes = ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.6, 0.0, 0.8), (1.0, 2.0, -2.0))
+    out = []
+    for k, (law, mode, inacc, delay, chi_cm) in enumerate(itertools.product(
+            g.POINTING_LAWS, g.EPS_R_DOT_MODES, g.INACCURACY_MODES, DELAYS, CHI_CMS)):
+        theta_d = 0.0 if law == "vector" else (0.0, -0.0, 0.4, -2.0)[k % 4]
+        out.append(dict(
+            pointing_law=law, eps_r_dot_mode=mode, inaccuracy_mode=inacc, delay_s=delay,
+            chi_cm=chi_cm, desired_angle_rad=theta_d, seed=k, coil_axis_C=axes[k % 4],
+            inertia_C=random_inertia(rng), mass_kg=rng.uniform(500.0, 3000.0),
+            desired_distance_m=rng.uniform(5.0, 15.0), d_th_m=rng.uniform(0.5, 2.0),
+            tau_m1=20.0, tau_m2=rng.choice((12.0, 2000.0)), tau_m3=(700.0, math.inf)[k % 2],
+            tau_m4=rng.choice((2.0, 10.0)), tau_m5=rng.choice((1e-4, 6.0))))
+    return out
+
+
+COMBOS = combos()
+
+
+def test_module_and_cores():
+    """The compiled type is what core='compiled' runs; 'python' and EDDYBRAKE_PURE_PYTHON give the
+    reference with a reason; an unknown core is a ValueError."""
+    ctrl = Controller(COMBOS[0], core="compiled")
+    assert (ctrl.core, ctrl.core_reason) == ("compiled", "")
+    assert isinstance(ctrl._core, _ccontroller.Controller)
+    assert Controller(COMBOS[0]).core == "compiled"            # auto, module built
+    ref = Controller(COMBOS[0], core="python")
+    assert ref.core == "python" and "python" in ref.core_reason
+    with pytest.raises(ValueError, match="core must be one of"):
+        Controller(COMBOS[0], core="fast")
+
+
+def test_pure_python_environment(monkeypatch):
+    monkeypatch.setenv(compiled.FORCE_PYTHON_ENV, "1")
+    ctrl = Controller(COMBOS[0])
+    assert ctrl.core == "python" and compiled.FORCE_PYTHON_ENV in ctrl.core_reason
+    with pytest.raises(ValueError, match="core='compiled'"):
+        Controller(COMBOS[0], core="compiled")
+
+
+def test_random_states_all_switches_bit_identical():
+    """>= 1000 random sensed states over all switch combinations: every output of every step
+    and the final states (delay line, Delta-V sums, random stream) equal bit for bit; the
+    compiled step itself ran (status 0) wherever the reference did not raise, except for the
+    list / int inputs it leaves to the reference."""
+    rng = random.Random(SEED + 1)
+    n_states = n_raised = n_compiled = 0
+    for c, params in enumerate(COMBOS):
+        fast, ref = Controller(params, core="compiled"), Controller(params, core="python")
+        hs = STEP_SIZES[c % len(STEP_SIZES)]
+        t = (0.0, 1234.5, 3.0e6)[c % 3]
+        for k in range(STEPS_PER_RUN):
+            h = hs[k % len(hs)]
+            s = random_sensed(rng, c * STEPS_PER_RUN + k, fast._axis_C)
+            got, want = outcome(fast, t, h, s), outcome(ref, t, h, s)
+            assert got == want, (params, k)
+            n_states += 1
+            if isinstance(want[0], type):
+                n_raised += 1
+            elif fast._core.status == 0:
+                n_compiled += 1
+            t += h
+        assert bits(fast.get_state()) == bits(ref.get_state()), params
+    assert n_states >= 1000
+    assert n_compiled >= 0.9 * (n_states - n_raised), (n_states, n_raised, n_compiled)
+    assert 0 < n_raised < 0.1 * n_states
+
+
+def test_delay_line_fills_and_releases_like_the_reference():
+    """A long delay over small steps (growth of the compiled line past its initial room), then
+    a change of step: the held samples, t_first and the released horizon are the reference's."""
+    params = dict(COMBOS[5], delay_s=13.3, chi_cm=0.2)
+    fast, ref = Controller(params, core="compiled"), Controller(params, core="python")
+    rng = random.Random(SEED + 2)
+    t = 7.0
+    for k in range(120):
+        h = 0.25 if k < 80 else 1.5
+        s = random_sensed(rng, 2 * k, fast._axis_C)
+        assert outcome(fast, t, h, s) == outcome(ref, t, h, s)
+        if k % 10 == 0:
+            assert bits(fast.get_state()) == bits(ref.get_state())
+        t += h
+    state = fast.get_state()
+    assert fast._core.delay_samples == len(state[7][4]) > 8
+    assert bits(state) == bits(ref.get_state())
+
+
+@pytest.mark.parametrize("c", [0, 7, 23, 40, 61, 88, 101, 143])
+def test_state_round_trip_and_core_switch_mid_run(c):
+    """Stop after 8 steps, save through JSON, restore into fresh controllers of both cores and
+    continue 8 steps: both continuations equal the uninterrupted compiled run bit for bit; and
+    a state taken from the Python core continues on the compiled one."""
+    params = COMBOS[c]
+    rng = random.Random(SEED + 3 + c)
+    hs = STEP_SIZES[c % len(STEP_SIZES)]
+    steps, t = [], 100.0
+    for k in range(16):
+        h = hs[k % len(hs)]
+        steps.append((t, h, random_sensed(rng, 4 * k + 2, (1.0, 0.0, 0.0))))
+        t += h
+    whole = Controller(params, core="compiled")
+    ref_whole = [outcome(whole, *st) for st in steps]
+
+    first = Controller(params, core="compiled")
+    assert [outcome(first, *st) for st in steps[:8]] == ref_whole[:8]
+    saved = json.loads(json.dumps(first.get_state()))
+    for core in ("compiled", "python"):
+        again = Controller(params, core=core)
+        again.set_state(saved)
+        assert bits(again.last_output) == ref_whole[7]
+        assert bits(again.get_state()) == bits(first.get_state())
+        assert [outcome(again, *st) for st in steps[8:]] == ref_whole[8:], core
+
+    py = Controller(params, core="python")
+    assert [outcome(py, *st) for st in steps[:8]] == ref_whole[:8]
+    switched = Controller(params, core="compiled")
+    switched.set_state(py.get_state())
+    assert [outcome(switched, *st) for st in steps[8:]] == ref_whole[8:]
+    assert bits(switched.get_state()) == bits(whole.get_state())
+
+
+def rejected_cases(s):
+    """(name, t, h, sensed) after a first step at t = 10 s with h = 1 s."""
+    nan = float("nan")
+    return [
+        ("time going back", 10.5, 1.0, s),
+        ("h = 0", 11.0, 0.0, s),
+        ("h < 0", 11.0, -1.0, s),
+        ("t not finite", math.inf, 1.0, s),
+        ("h not finite", 11.0, nan, s),
+        ("NaN in sensed", 11.0, 1.0, s._replace(omega_TN_T=(0.0, nan, 0.0))),
+        ("inf in sensed", 11.0, 1.0, s._replace(r_CN_N=(-math.inf, 0.0, 0.0))),
+        ("short field", 11.0, 1.0, s._replace(q_TN=(1.0, 0.0, 0.0))),
+        ("chaser on the target", 11.0, 1.0, s._replace(r_TN_N=s.r_CN_N)),
+        ("linear2d: line of sight on z", 11.0, 1.0,
+         s._replace(r_TN_N=(s.r_CN_N[0], s.r_CN_N[1], s.r_CN_N[2] - 9.0))),
+        ("linear2d: coil axis on z", 11.0, 1.0, s._replace(q_CN=(0.5, 0.5, -0.5, 0.5))),
+        ("sample not after the last one", 10.0 + 1e-10, 1.0, s),
+    ]
+
+
+@pytest.mark.parametrize("law", g.POINTING_LAWS)
+@pytest.mark.parametrize("delay", [0.0, 2.5])
+def test_rejected_steps_raise_the_reference_error_and_leave_no_trace(law, delay):
+    """Where the reference raises, the compiled step returns a status, changes nothing, and the
+    step re-run in Python raises the same error; afterwards both cores go on identically (so the
+    random stream and the line were left as the reference leaves them).  Integers in the sensed
+    state are left to the reference too, and succeed."""
+    params = dict(COMBOS[0], pointing_law=law, delay_s=delay, chi_cm=0.05,
+                  desired_angle_rad=0.0, coil_axis_C=(1.0, 0.0, 0.0))
+    s = Sensed((7.0e6 + 8.0, 6.0, 0.5), (0.0, 7.5e3, 0.01), (7.0e6, 0.0, 0.0), (0.0, 7.5e3, 0.0),
+               (0.99, 0.01, -0.02, math.sqrt(1.0 - 0.99 ** 2 - 0.01 ** 2 - 0.02 ** 2)),
+               (0.01, -0.02, 0.03), (1.0, 0.0, 0.0, 0.0), (0.1, 0.1, 0.1))
+    for name, t, h, bad in rejected_cases(s):
+        fast, ref = Controller(params, core="compiled"), Controller(params, core="python")
+        first = 10.0
+        if name == "sample not after the last one":   # a tiny step: t passes the t_next slack
+            assert outcome(fast, first, 1e-12, s) == outcome(ref, first, 1e-12, s)
+            t = first
+        else:
+            assert outcome(fast, first, 1.0, s) == outcome(ref, first, 1.0, s)
+        before = bits(fast.get_state())
+        got, want = outcome(fast, t, h, bad), outcome(ref, t, h, bad)
+        if law != "linear2d" and name.startswith("linear2d"):
+            assert got == want and not isinstance(want[0], type), name
+            continue
+        assert isinstance(want[0], type), name
+        assert got == want, name
+        assert fast._core.status != 0, name
+        assert bits(fast.get_state()) == bits(ref.get_state()), name
+        if name != "sample not after the last one":    # the reference raises before its draws
+            assert bits(fast.get_state()) == before, name
+        t_next = fast.get_state()[2]
+        assert outcome(fast, t_next, 1.0, s) == outcome(ref, t_next, 1.0, s), name
+        assert fast._core.status == 0
+        assert bits(fast.get_state()) == bits(ref.get_state()), name
+    # integers: the compiled step declines them, the reference computes with them
+    ints = s._replace(v_TN_N=(0, 7500, 0), q_TN=(1, 0, 0, 0), omega_TN_T=(0, 0, 0))
+    fast, ref = Controller(params, core="compiled"), Controller(params, core="python")
+    for k in range(4):
+        assert outcome(fast, 2.0 * k, 1.0, ints) == outcome(ref, 2.0 * k, 1.0, ints)
+        assert fast._core.status == 2
+        assert outcome(fast, 2.0 * k + 1.0, 1.0, s) == outcome(ref, 2.0 * k + 1.0, 1.0, s)
+        assert fast._core.status == 0
+    assert bits(fast.get_state()) == bits(ref.get_state())
+
+
+def test_compiled_state_checks():
+    """set_state with another delay is refused by the Python side before the compiled one."""
+    a = Controller(dict(COMBOS[0], delay_s=1.0), core="compiled")
+    b = Controller(dict(COMBOS[0], delay_s=2.0), core="compiled")
+    with pytest.raises(ValueError, match="DelayLine state is for delay_s=1.0"):
+        b.set_state(a.get_state())
+    assert bits(b.get_state()) == bits(Controller(dict(COMBOS[0], delay_s=2.0)).get_state())
