@@ -42,21 +42,6 @@ static int test_loads_fn(void *ctx, double t, const rb_state *s, double weight, 
     return 0;
 }
 
-static int get_state(PyObject *o, rb_state *s)
-{
-    double d[13];
-    if (!ebk_doubles(o, d, 13, "state")) return 0;
-    *s = rb_from_doubles(d);
-    return 1;
-}
-
-static PyObject *state_tuple(const rb_state *s)
-{
-    double d[13];
-    rb_to_doubles(s, d);
-    return ebk_tuple_doubles(d, 13);
-}
-
 static PyObject *py_rk4_step(PyObject *self, PyObject *args)
 {
     PyObject *os, *oI, *oJ, *oF0, *oT0, *oT1, *res_state, *acc;
@@ -70,7 +55,7 @@ static PyObject *py_rk4_step(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "OdddOOpdOOOdi:rk4_step", &os, &t, &h, &mass, &oI, &oJ,
                           &conserve, &c.mu, &oF0, &oT0, &oT1, &c.damping, &c.fail_stage))
         return NULL;
-    if (!get_state(os, &s) || !ebk_mat3(oI, &I, "inertia_B") || !ebk_mat3(oJ, &J, "inertia_inv_B")
+    if (!rb_from_py(os, &s) || !ebk_mat3(oI, &I, "inertia_B") || !ebk_mat3(oJ, &J, "inertia_inv_B")
         || !ebk_vec3(oF0, &c.F0, "F0_N") || !ebk_vec3(oT0, &c.T0, "T0_B")
         || !ebk_vec3(oT1, &c.T1, "T1_B"))
         return NULL;
@@ -79,7 +64,7 @@ static PyObject *py_rk4_step(PyObject *self, PyObject *args)
     c.accT = V3_ZERO;
     status = rb_rk4_step(&s, t, h, mass, &I, &J, test_loads_fn, &c, conserve, &out);
     if (status == RB_OK) {
-        res_state = state_tuple(&out);
+        res_state = rb_to_py(&out);
         if (res_state == NULL) return NULL;
     } else {
         res_state = Py_None;
@@ -100,11 +85,11 @@ static PyObject *py_derivative(PyObject *self, PyObject *args)
     vec3 F, T;
     (void)self;
     if (!PyArg_ParseTuple(args, "OdOOOO:derivative", &os, &mass, &oI, &oJ, &oF, &oT)) return NULL;
-    if (!get_state(os, &s) || !ebk_mat3(oI, &I, "inertia_B") || !ebk_mat3(oJ, &J, "inertia_inv_B")
+    if (!rb_from_py(os, &s) || !ebk_mat3(oI, &I, "inertia_B") || !ebk_mat3(oJ, &J, "inertia_inv_B")
         || !ebk_vec3(oF, &F, "force_N") || !ebk_vec3(oT, &T, "torque_B"))
         return NULL;
     d = rb_derivative(&s, mass, &I, &J, F, T);
-    return state_tuple(&d);
+    return rb_to_py(&d);
 }
 
 static PyObject *py_project(PyObject *self, PyObject *args)

@@ -186,4 +186,23 @@ static inline int rb_rk4_step(const rb_state *s, double t, double h, double mass
     return RB_OK;
 }
 
+/* --- to and from Python 13-tuples (the modules' argument conversion) --- */
+#ifdef Py_PYTHON_H
+/* *s from a sequence of 13 floats; 0 with a Python error set otherwise */
+static inline int rb_from_py(PyObject *o, rb_state *s)
+{
+    double d[13];
+    if (!ebk_doubles(o, d, 13, "state")) return 0;
+    *s = rb_from_doubles(d);
+    return 1;
+}
+/* the 13-tuple of *s (new reference, NULL with a Python error set) */
+static inline PyObject *rb_to_py(const rb_state *s)
+{
+    double d[13];
+    rb_to_doubles(s, d);
+    return ebk_tuple_doubles(d, 13);
+}
+#endif
+
 #endif
