@@ -10,7 +10,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 CASES  := $(patsubst ssp/%/SystemStructure.ssd,%,$(wildcard ssp/*/SystemStructure.ssd))
-CCORE_SOURCES := $(wildcard src/eddybrake/csrc/*.c src/eddybrake/csrc/*.h) tools/build_ccore.py
+CCORE_SOURCES := $(wildcard src/eddybrake/csrc/*.c src/eddybrake/csrc/*.h orchestrator/csrc/*.c) tools/build_ccore.py
 FMU_SOURCES := $(wildcard src/eddybrake/*.py src/fmu_common/*.py src/*_fmu/*.py tools/fmu_*.py tools/fmi2_shim/*) \
                $(CCORE_SOURCES)
 
@@ -65,4 +65,4 @@ bench: ssp
 	$(PY) bench/report.py
 
 clean:
-	rm -rf build dist src/eddybrake/_c*.so fmus/*.fmu fmus/.built fmus/cross-check ssp/*.ssp results
+	rm -rf build dist src/eddybrake/_c*.so orchestrator/_gs_step.so fmus/*.fmu fmus/.built fmus/cross-check ssp/*.ssp results

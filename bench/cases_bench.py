@@ -159,7 +159,10 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     h = structure.step_size
     # serial masters (parallel=False): the breakdown wraps and stubs the FMI calls of every FMU
     # in this process; bench/monolithic_bench.py and full_case.py measure the parallel master
-    masters = {k: Master(structure, step_size=h, record=[], parallel=False) for k in ("cosim", "instr", "stub")}
+    # the instrumented and stubbed masters wrap or replace the per-step FMI calls in Python, so they
+    # run the master's Python loop (compiled_step=False); co-sim is the master as run.py builds it
+    masters = {k: Master(structure, step_size=h, record=[], parallel=False, compiled_step="auto" if k == "cosim" else False)
+               for k in ("cosim", "instr", "stub")}
     for m in masters.values():
         m.initialize()
     # imported only now: the FMUs, instantiated first, have put the core they ship (in the SSP) on
@@ -262,8 +265,9 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
             "timed_equals_untimed": same_mono, "cosim_equals_monolithic": cosim_vals == mono_vals,
             "max_rel_difference": max(abs(x - y) / max(abs(x), 1e-300) for x, y in zip(cosim_vals, mono_vals)),
             "fmus": order, "core_from": core_from, "physics_core": cores,
-            "monolithic_core": {n: getattr(getattr(b, n, None), "core", "python")
-                                for n in ("controller", "target", "chaser") if getattr(b, n, None) is not None}}
+            "compiled_step": masters["cosim"]._cstep is not None,
+            "monolithic_core": {n: getattr(b, n).core for n in ("controller", "target", "chaser")
+                                if getattr(b, n, None) is not None}}
 
 
 def derive(r: dict) -> dict:

@@ -7,9 +7,10 @@ Three paths of the same case, each measured by ``bench/cases_bench.py``'s conten
 serial master, instrumented FMI calls, stubbed master, the physics timed per core call, the
 monolithic loop; see its docstring) in a child process of its own:
 
-* ``compiled``: this tree, the FMUs (and the monolithic loop) on the compiled core;
+* ``compiled``: this tree, the FMUs (and the monolithic loop) on the compiled core, the serial
+  master on its compiled step (``orchestrator/_gs_step.so``) where built;
 * ``python``: this tree with ``EDDYBRAKE_PURE_PYTHON=1``: the pure-Python reference, the
-  fall-back path;
+  fall-back path (the master as in ``compiled``: the variable concerns the FMUs' physics);
 * ``today``: the tree ``--baseline`` (default ``/work/baseline``, commit a944a7d: the hand-inlined
   Python physics before issue 17) with its own ``bench/cases_bench.py``, FMUs and SSP (build them
   there first: ``tools/build_fmus.py --out fmus --no-cross-check; tools/pack_ssp.py ssp/<case>``).
@@ -95,7 +96,7 @@ def format_results(case: str, best: dict, par: dict, steps: int, rounds: int) ->
     L = [f"`{case}`, us per macro step; {steps} steps per round, best of {rounds} rounds alternating the paths "
          f"(CPython {platform.python_version()}, load average {os.getloadavg()[0]:.2f} at the end).", "",
          "| path | physics (3 FMUs) | controller / target / chaser | monolithic loop | co-sim serial | "
-         "FMI layer | master | co-sim / monolithic | physics_core (FMUs; monolithic loop) |",
+         "FMI layer + master (co-sim - physics) | master's step | co-sim / monolithic | physics_core (FMUs; monolithic loop) |",
          "|---|---|---|---|---|---|---|---|---|"]
     for path in PATHS:
         if path not in best:
@@ -107,8 +108,9 @@ def format_results(case: str, best: dict, par: dict, steps: int, rounds: int) ->
         mono = r.get("monolithic_core")
         if mono:
             cores_text += "; " + ", ".join(sorted(set(mono.values())))
-        L.append(f"| {path} | {d['core']:.1f} | {per} | {d['monolithic']:.1f} | {d['total']:.1f} | {d['layer']:.1f} | "
-                 f"{d['master']:.1f} | {d['ratio']:.2f} | {cores_text} |")
+        step = "compiled (gs_step)" if r.get("compiled_step") else "Python loop"
+        L.append(f"| {path} | {d['core']:.1f} | {per} | {d['monolithic']:.1f} | {d['total']:.1f} | "
+                 f"{d['total'] - d['core']:.1f} | {step} | {d['ratio']:.2f} | {cores_text} |")
     L.append("")
     c, p, t = (best.get(k, {}).get("d") for k in PATHS)
     if c:

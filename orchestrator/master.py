@@ -16,6 +16,14 @@ once (:meth:`_Slave.bind_step_calls`; fmpy's prototypes convert every argument o
 0.5 us per call).
 Every FMI status other than OK/warning stops the run with an :class:`FMUError` naming the FMU,
 the function, the time and the status.
+
+**Compiled step.**  A serial Gauss-Seidel master (no component in a worker process) runs each
+macro step by one call of ``gs_step`` in ``orchestrator/_gs_step.so`` (``orchestrator/csrc/gs_step.c``,
+built by ``make ccore``): the same gathers, conversions, FMI calls and NaN/inf checks in the same
+order on the same buffers as the Python loop of :meth:`Master.do_step`, so the same bits, without
+the Python around the nine FMI calls of a step.  The Python loop runs the parallel and Jacobi
+masters, and every master when the library is not built (``Master(compiled_step=False)`` asks
+for it).
 """
 from __future__ import annotations
 
@@ -37,6 +45,42 @@ from .ssp import SystemStructure
 
 STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 _FMI2_TRUE = ctypes.c_int(1)      # fmi2Boolean noSetFMUStatePriorToCurrentPoint of fmi2DoStep
+
+
+_GS_STEP_LIBRARY = Path(__file__).with_name("_gs_step.so")
+_GS_WHAT = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal"}
+
+
+class _GsSlave(ctypes.Structure):
+    """ctypes mirror of ``GsSlave`` in orchestrator/csrc/gs_step.c (one component of the step)."""
+    _fields_ = [("component", ctypes.c_void_p), ("set_real", ctypes.c_void_p), ("do_step", ctypes.c_void_p),
+                ("get_real", ctypes.c_void_p), ("n_in", ctypes.c_size_t), ("n_out", ctypes.c_size_t),
+                ("in_vr", ctypes.c_void_p), ("out_vr", ctypes.c_void_p), ("in_buf", ctypes.c_void_p),
+                ("out_buf", ctypes.c_void_p), ("src_slave", ctypes.c_void_p), ("src_index", ctypes.c_void_p),
+                ("n_conv", ctypes.c_size_t), ("conv_index", ctypes.c_void_p), ("conv_factor", ctypes.c_void_p),
+                ("conv_offset", ctypes.c_void_p)]
+
+
+_gs_step_function = None
+
+
+def gs_step_function():
+    """``gs_step`` of orchestrator/_gs_step.so through ``ctypes.PyDLL`` (the GIL stays held, as
+    the FMUs' Python expects), or None when the library is not built, does not load, or does not
+    match :class:`_GsSlave`."""
+    global _gs_step_function
+    if _gs_step_function is None:
+        _gs_step_function = False
+        if _GS_STEP_LIBRARY.is_file():
+            try:
+                lib = ctypes.PyDLL(str(_GS_STEP_LIBRARY))
+                lib.gs_slave_size.restype = ctypes.c_size_t
+                if lib.gs_slave_size() == ctypes.sizeof(_GsSlave):
+                    lib.gs_step.restype = ctypes.c_int
+                    _gs_step_function = lib.gs_step
+            except (OSError, AttributeError):
+                pass
+    return _gs_step_function or None
 
 
 class FMUError(RuntimeError):
@@ -261,6 +305,7 @@ class Master:
     watch: list[str] = field(default_factory=list)  # read every step (stop conditions)
     check_finite: bool = True
     parallel: bool | str = "auto"            # independent components in worker processes (_choose_remote)
+    compiled_step: bool | str = "auto"       # serial Gauss-Seidel step in C (module docstring)
     order: list[str] = field(default_factory=list)
     time: float = 0.0
     steps: int = 0
@@ -272,11 +317,14 @@ class Master:
             raise ValueError(f"algorithm must be 'gauss-seidel' or 'jacobi', got '{self.algorithm}'")
         if self.parallel not in ("auto", True, False):
             raise ValueError(f"parallel must be 'auto', True or False, got {self.parallel!r}")
+        if self.compiled_step not in ("auto", True, False):
+            raise ValueError(f"compiled_step must be 'auto', True or False, got {self.compiled_step!r}")
         self._work = Path(tempfile.mkdtemp(prefix="eddybrake-run-"))
         self.slaves: dict[str, _Slave] = {}
         self.messages: list[str] = []
         self.remote: list[str] = []
         self._ahead, self._ahead_plan = False, ()
+        self._cstep = None
 
     # --- set-up --------------------------------------------------------------------------------
 
@@ -467,6 +515,60 @@ class Master:
         else:
             self._gs_levels = self._gs_levels_ahead = [((), tuple(self._gs_plan), ())]
             self._ahead_plan = ()
+        self._cstep = self._compiled_step()
+
+    def _compiled_step(self):
+        """The arguments of ``gs_step`` for this master (module docstring), or None: the Python
+        loop steps (parallel or Jacobi master, ``compiled_step=False``, library not built)."""
+        if self.compiled_step is False or self.algorithm != "gauss-seidel" or self.remote:
+            return None
+        function = gs_step_function()
+        if function is None:
+            if self.compiled_step is True:
+                raise ValueError(f"compiled_step=True: {_GS_STEP_LIBRARY} is not built or does not match "
+                                 "(make ccore)")
+            return None
+        names, position = list(self.slaves), {n: k for k, n in enumerate(self.order)}
+        table = (_GsSlave * len(self.order))()
+        keep = [table]                         # the arrays the table points into
+        for entry, name in zip(table, self.order):
+            sl = self.slaves[name]
+            f = sl.fmu._functions
+            plan = sl.plan[:sl.n_in_step]
+            src_slave = (ctypes.c_int * max(len(plan), 1))(*[position[names[j]] for j, _ in plan])
+            src_index = (ctypes.c_int * max(len(plan), 1))(*[i for _, i in plan])
+            conv = sl.conversions_step
+            conv_index = (ctypes.c_int * max(len(conv), 1))(*[di for di, _, _ in conv])
+            conv_factor = (ctypes.c_double * max(len(conv), 1))(*[k for _, k, _ in conv])
+            conv_offset = (ctypes.c_double * max(len(conv), 1))(*[o for _, _, o in conv])
+            keep += [src_slave, src_index, conv_index, conv_factor, conv_offset]
+            entry.component = sl._comp.value
+            entry.set_real, entry.do_step, entry.get_real = (ctypes.cast(f[n], ctypes.c_void_p).value for n in
+                                                             ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal"))
+            entry.n_in, entry.n_out = sl.n_in_step, sl.n_out_step
+            entry.in_vr, entry.out_vr = ctypes.addressof(sl.in_vr), ctypes.addressof(sl.out_vr)
+            entry.in_buf, entry.out_buf = ctypes.addressof(sl.in_buf), ctypes.addressof(sl.out_buf)
+            entry.src_slave, entry.src_index = ctypes.addressof(src_slave), ctypes.addressof(src_index)
+            entry.n_conv = len(conv)
+            entry.conv_index, entry.conv_factor = ctypes.addressof(conv_index), ctypes.addressof(conv_factor)
+            entry.conv_offset = ctypes.addressof(conv_offset)
+        fail = (ctypes.c_int * 4)()
+        return (function, table, ctypes.c_size_t(len(self.order)), fail, keep)
+
+    def _compiled_step_failed(self, fail, t: float, t1: float) -> None:
+        """The error of a failed ``gs_step``, as the Python loop raises it."""
+        name = self.order[fail[0]]
+        sl = self.slaves[name]
+        if fail[1] == 4:
+            raise NonFiniteOutput(name, sl.outputs[fail[3]], t1, sl.out_buf[fail[3]])
+        raise FMUError(name, _GS_WHAT[fail[1]], t1 if fail[1] == 3 else t, fail[2], sl.detail())
+
+    def _sync_output_lists(self) -> None:
+        """The transfer lists from the output buffers (the compiled step reads and writes only
+        the buffers)."""
+        if self._cstep is not None:
+            for sl in self.slaves.values():
+                self._out_lists[sl.index] = sl.out_buf[:]
 
     def apply_parameters(self) -> None:
         for name, comp in self.structure.components.items():
@@ -559,7 +661,11 @@ class Master:
         t, h = self.time, self.step_size
         t1 = self.start_time + (self.steps + 1) * h  # no drift from repeated addition
         ct, ch, true = ctypes.c_double(t), ctypes.c_double(h), _FMI2_TRUE
-        if self.algorithm == "gauss-seidel":
+        if self._cstep is not None:
+            function, table, n, fail, _ = self._cstep
+            if function(table, n, ct, ch, _FMI2_TRUE if self.check_finite else 0, fail):
+                self._compiled_step_failed(fail, t, t1)
+        elif self.algorithm == "gauss-seidel":
             # _write, fmi2DoStep, _read per slave, written out (hot path: ~2 us less per step)
             lists, check_finite = self._out_lists, self.check_finite
             if self._ahead:
@@ -717,6 +823,7 @@ class Master:
         bit for bit.
         """
         self._not_ahead("get_state")
+        self._sync_output_lists()
         fmus = {}
         for name, sl in self.slaves.items():
             try:

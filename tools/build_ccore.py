@@ -6,7 +6,9 @@ Each ``src/eddybrake/csrc/_cNAME.c`` is one CPython extension module ``eddybrake
 (it may include the headers of ``csrc/``), compiled with this interpreter's headers and
 extension suffix by the machine's C compiler, warnings as errors, into ``src/eddybrake/``
 (default) or ``--out``.  ``--sanitize``: a debug build (-O1 -g) with AddressSanitizer and
-UndefinedBehaviorSanitizer, for the test suite's sanitizer run.
+UndefinedBehaviorSanitizer, for the test suite's sanitizer run.  The default build also makes
+the master's compiled Gauss-Seidel step, ``orchestrator/_gs_step.so`` from
+``orchestrator/csrc/gs_step.c`` (plain C loaded with ctypes; orchestrator/master.py).
 See ``src/eddybrake/compiled.py`` for how the models choose between it and the Python reference.
 """
 from __future__ import annotations
@@ -68,6 +70,27 @@ def build(out: Path = PACKAGE, sanitize: bool = False, quiet: bool = False) -> l
     return built
 
 
+#: The master's compiled Gauss-Seidel step (plain C, loaded with ctypes; orchestrator/master.py).
+MASTER_STEP_SOURCE = REPO / "orchestrator" / "csrc" / "gs_step.c"
+MASTER_STEP = REPO / "orchestrator" / "_gs_step.so"
+
+
+def build_master_step(target: Path = MASTER_STEP, quiet: bool = False) -> Path:
+    """Compile the master's step (no Python headers: a plain shared library), warnings as
+    errors, into ``target`` (written under another name, then renamed)."""
+    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+    cmd = compiler() + COMMON_FLAGS + RELEASE_FLAGS + [str(MASTER_STEP_SOURCE), "-o", str(tmp), "-lm"]
+    if not quiet:
+        print(" ".join(shlex.quote(c) for c in cmd))
+    try:
+        subprocess.run(cmd, check=True)
+        os.replace(tmp, target)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return target
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=PACKAGE, help="output folder (src/eddybrake/)")
@@ -76,6 +99,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         built = build(args.out, args.sanitize)
+        if not args.sanitize and args.out == PACKAGE and MASTER_STEP_SOURCE.is_file():
+            built.append(build_master_step())
     except subprocess.CalledProcessError as exc:
         print(f"error: the C compiler failed (exit {exc.returncode}) on the command above",
               file=sys.stderr)

@@ -336,12 +336,12 @@ class FmuSlave(Fmi2Slave):
         (``"compiled"`` or ``"python"``), and the first time this instance runs the Python
         reference, ``model.core_reason`` is logged (status warning when the compiled module
         cannot be loaded, OK when the environment or the slave asked for the Python path)."""
-        core = getattr(model, "core", "python")          # TRANSITION: until the models have it
+        core = model.core
         self.physics_core = core
         if core != "compiled" and not self._core_logged:
             self._core_logged = True
             from eddybrake import compiled     # shipped beside fmu_common in every FMU
-            reason = getattr(model, "core_reason", "") or "no reason given"
+            reason = model.core_reason or "no reason given"
             forced = compiled.forced_python()
             self.log(_escape_percent(f"{self.instance_name}: physics core: {reason}"),
                      Fmi2Status.ok if forced else Fmi2Status.warning,
