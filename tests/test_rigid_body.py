@@ -301,7 +301,7 @@ def test_generic_rk4_order_and_consistency_with_rk4_step(axes):
     for a, b in zip(errs, errs[1:]):
         assert math.log2(a / b) == pytest.approx(4.0, abs=0.2)
     # rk4_step is rk4 on derivative() with the stage quaternions normalised, then normalised;
-    # "principal": a diagonal inertia, rk4_step's path without the zero products
+    # "principal": a diagonal inertia (the papers' cases)
     inertia = full_inertia()
     if axes == "principal":
         inertia = tuple(tuple(inertia[i][j] if i == j else 0.0 for j in range(3)) for i in range(3))
@@ -357,6 +357,34 @@ def test_projection_matches_the_impulse_and_work_of_the_loads():
     assert work < 0  # the damping did work: the test is not vacuous
     s_plain = rb.rk4_step(s0, 3.0, h, 900.0, inertia, inv, lambda t, s: loads(t, s), conserve=False)
     assert np.abs(np.array(s_plain[10:13]) - np.array(s1[10:13])).max() < 1e-5 * np.linalg.norm(OMEGA0)
+
+
+@pytest.mark.parametrize("conserve", [True, False])
+def test_weighted_loads_get_the_rk4_quadrature_weights(conserve):
+    """With weighted=True the loads see, once per stage and in order, the stage times t, t + h/2,
+    t + h/2, t + h and the weights 1/6, 2/6, 2/6, 1/6: the weighted sum of any cubic in t over the
+    four calls is its exact mean over the step (Simpson's rule, the quadrature of RK4 for loads
+    that depend on time only), and the step is the same as with the unweighted loads."""
+    inv = rb.inertia_inverse(I_AXI)
+    s0 = rb.make_state((7e6, 0, 0), (0, 7.5e3, 0), (0.5, 0.5, -0.5, 0.5), OMEGA0)
+    t0, h = 12.5, 0.8
+    seen = []
+
+    def loads(t, s, w):
+        seen.append((t, w))
+        return (0.0, 0.0, 1.0), (0.01 * s[10], 0.0, 0.001 * t)
+    s1 = rb.rk4_step(s0, t0, h, 900.0, I_AXI, inv, loads, conserve, weighted=True)
+    assert [t for t, _ in seen] == [t0, t0 + 0.5 * h, t0 + 0.5 * h, t0 + h]
+    assert tuple(w for _, w in seen) == rb.RK4_WEIGHTS
+    assert math.fsum(rb.RK4_WEIGHTS) == 1.0
+    for p in range(4):     # mean of t^p over [t0, t0 + h], exact
+        exact = ((t0 + h) ** (p + 1) - t0 ** (p + 1)) / ((p + 1) * h)
+        assert sum(w * t ** p for t, w in seen) == pytest.approx(exact, rel=1e-14)
+    p = 4                  # not exact for a quartic (Simpson's error term)
+    exact = ((t0 + h) ** 5 - t0 ** 5) / (5 * h)
+    assert abs(sum(w * t ** p for t, w in seen) - exact) > 1e-9 * exact
+    assert s1 == rb.rk4_step(s0, t0, h, 900.0, I_AXI, inv, lambda t, s: loads(t, s, None)[0:2],
+                             conserve)
 
 
 # --- the paper's Euler-parameter (rotation vector) formulation --------------------------------
