@@ -356,9 +356,10 @@ COMBOS = list(itertools.product([False, True], [False, True], ["off", "exact", "
                                 ["off", "dipole", "dipole+rate"]))
 
 
+@pytest.mark.parametrize("core", CORES)
 @pytest.mark.parametrize("gravity,gg,coil,earth", COMBOS,
                          ids=[f"grav{int(a)}-gg{int(b)}-coil_{c}-earth_{d}" for a, b, c, d in COMBOS])
-def test_target_loads_vs_numpy_magpylib(cases, gravity, gg, coil, earth):
+def test_target_loads_vs_numpy_magpylib(cases, gravity, gg, coil, earth, core):
     """Force (ECI) and torque (T axes) of ``loads(0, state)`` on a fresh model (time 0 = start of
     the step, so the coil is where ``set_coil`` put it) at N_STATES random states.
 
@@ -369,9 +370,10 @@ def test_target_loads_vs_numpy_magpylib(cases, gravity, gg, coil, earth):
     With gravity on, 1e-12 |F_g| (2.4e-8 N) dominates the force bound: the eddy and Earth-field
     forces are held to their own bounds in the gravity-off combinations, the gravity-on ones
     check the superposition.  (Measured: errors <= 6e-2 of the bounds with the FD gradient,
-    <= 2e-3 otherwise.)
+    <= 2e-3 otherwise.)  Both cores: ``core_loads`` is the compiled core's own loads for
+    ``core="compiled"``.
     """
-    _check_target_loads(cases, gravity, gg, coil, earth)
+    _check_target_loads(cases, gravity, gg, coil, earth, core)
 
 
 @pytest.fixture(scope="module")
@@ -387,16 +389,19 @@ def principal_cases(cases):
 
 @pytest.mark.parametrize("gravity,gg,coil,earth", [(True, True, "exact", "dipole+rate"), (False, True, "dipole", "off"),
                                                    (False, False, "exact", "dipole")])
-def test_target_loads_on_principal_axes_vs_numpy_magpylib(principal_cases, gravity, gg, coil, earth):
-    """The principal-axes path of ``loads`` against the same truths and tolerances."""
-    _check_target_loads(principal_cases, gravity, gg, coil, earth)
+@pytest.mark.parametrize("core", CORES)
+def test_target_loads_on_principal_axes_vs_numpy_magpylib(principal_cases, gravity, gg, coil, earth, core):
+    """``loads`` on principal axes (diagonal inertia and tensor) against the same truths and
+    tolerances."""
+    _check_target_loads(principal_cases, gravity, gg, coil, earth, core)
 
 
-def _check_target_loads(cs, gravity, gg, coil, earth):
+def _check_target_loads(cs, gravity, gg, coil, earth, core):
     worst_F = worst_T = 0.0
     for k in range(cs["n"]):
-        model = _target(cs, k, gravity, gg, coil, earth)
-        F, T = model.loads(0.0, _state(cs, k))
+        model = _target(cs, k, gravity, gg, coil, earth, core=core)
+        assert model.core == core
+        F, T = model.core_loads(0.0, _state(cs, k))
         parts = None
         if coil == "exact":
             parts = (cs["B_ex"][k], cs["L_ex"][k], EPS_FD)
@@ -433,17 +438,18 @@ def test_target_loads_nontrivial(cases):
     assert 0.1 * (cs["radius"] / d) ** 2 < rel < 10 * (cs["radius"] / d) ** 2
 
 
+@pytest.mark.parametrize("core", CORES)
 @pytest.mark.parametrize("coil", ["exact", "dipole"])
-def test_negative_ampere_turns(cases, coil):
+def test_negative_ampere_turns(cases, coil, core):
     """A reversed current is a reversed axis: the field flips sign, and the MTT torque and force
     are quadratic in the field (Omega, m flip; m x B and Lambda m do not).  Truth: magpylib with
     the negative current, the same tolerances as test 1."""
     cs = cases
     k = 7
-    model = _target(cs, k, False, False, coil, "off")
+    model = _target(cs, k, False, False, coil, "off", core=core)
     model.set_coil(_tup(cs["c"][k]), _tup(cs["v_c"][k]), _tup(cs["axis_raw"][k]), -float(cs["NI"][k]),
                    cs["radius"], _tup(cs["w_C"][k]))
-    F, T = model.loads(0.0, _state(cs, k))
+    F, T = model.core_loads(0.0, _state(cs, k))
     rel = cs["r"][k:k + 1] - cs["c"][k:k + 1]
     if coil == "exact":
         B, L, _ = _circle_field_and_fd_jacobian(rel, cs["axis"][k:k + 1], -cs["NI"][k:k + 1], cs["radius"])
@@ -779,8 +785,9 @@ def _chaser(cc, k, mu=MU, core="auto"):
     return model, s
 
 
+@pytest.mark.parametrize("core", CORES)
 @pytest.mark.parametrize("mu", [MU, 0.0])
-def test_chaser_loads_vs_numpy(chaser_cases, mu):
+def test_chaser_loads_vs_numpy(chaser_cases, mu, core):
     """Force m g + F_man + F_tc (seed 000 eqs 13, 22) and torque in chaser axes
     R^T (T_tc + (R offset) x F_tc) + T_man (eqs 9, 15), R = dcm_NC from scipy.
 
@@ -790,10 +797,10 @@ def test_chaser_loads_vs_numpy(chaser_cases, mu):
     """
     cc = chaser_cases
     for k in range(cc["n"]):
-        model, _ = _chaser(cc, k, mu)
+        model, _ = _chaser(cc, k, mu, core=core)
         j = (k + 1) % cc["n"]                        # a stage state unrelated to model.state
         s = np.concatenate([cc["r"][j], cc["v"][j], cc["q"][j], cc["w"][j]])
-        F, T = model.loads(123.0, _tup(s))
+        F, T = model.core_loads(123.0, _tup(s))
         R = _dcm(cc["q"][j])
         g = -mu * s[0:3] / np.linalg.norm(s[0:3]) ** 3
         F_ref = 1402.0 * g + cc["F_man"][k] + cc["F_tc"][k]
@@ -872,7 +879,8 @@ _vec3 = st.tuples(_unit_f, _unit_f, _unit_f)
        axis=_vec3, dist=st.floats(5.0, 40.0), L=st.tuples(*[st.floats(-1.0, 1.0)] * 6),
        exact=st.booleans())
 def test_eddy_power_is_dissipative(q, w_T, w_C, direction, axis, dist, L, exact):
-    """In the coil field alone, the eddy torque does negative work in the chaser's frame:
+    """In the coil field alone, the eddy torque does negative work in the chaser's frame (the
+    Python loads and, where it is built, the compiled core's):
     P = T_N . (omega_T - omega_C) = -Omega^T C M_eff C^T Omega <= 0 (seed 000 eq 4:
     "a dissipative torque"), for any attitude, rates and PSD tensor; and with the Earth dipole
     alone P = T_N . omega_T <= 0 (seed 001 eq 50).  Rounding allowance 1e-12 |T||omega|."""
@@ -895,15 +903,15 @@ def test_eddy_power_is_dissipative(q, w_T, w_C, direction, axis, dist, L, exact)
                         gravity_gradient=False, coil_field="exact" if exact else "dipole")
     c = r - np.array(direction) / dn * dist
     model.set_coil(_tup(c), (0.0, 7500.0, 0.0), axis, 57500.0, 1.65, _tup(w_C))
-    _, T = model.loads(0.0, state)
-    T_N = C @ np.array(T)
     w_rel = C @ w_T - w_C
-    assert T_N @ w_rel <= 1e-12 * np.linalg.norm(T_N) * np.linalg.norm(w_rel)
+    for _, T in (model.loads(0.0, state), model.core_loads(0.0, state)):   # both cores
+        T_N = C @ np.array(T)
+        assert T_N @ w_rel <= 1e-12 * np.linalg.norm(T_N) * np.linalg.norm(w_rel)
     earth = TargetModel(TARGET_MASS, inertia, _tup(M), MU_EFF, state, mu=MU, gravity=False,
                         gravity_gradient=False, coil_eddy=False, earth_field="dipole")
-    _, T = earth.loads(0.0, state)
-    T_N = C @ np.array(T)
-    assert T_N @ (C @ w_T) <= 1e-12 * np.linalg.norm(T_N) * np.linalg.norm(w_T)
+    for _, T in (earth.loads(0.0, state), earth.core_loads(0.0, state)):
+        T_N = C @ np.array(T)
+        assert T_N @ (C @ w_T) <= 1e-12 * np.linalg.norm(T_N) * np.linalg.norm(w_T)
 
 
 @pytest.mark.parametrize("core", CORES)

@@ -11,7 +11,8 @@ for bit (packed doubles: -0.0 != 0.0 here), not merely close; nowhere is a toler
   dipole coil field, Earth field off / dipole / IGRF with and without its rate, gravity, gravity
   gradient and coil eddy loads on and off, full or principal-axes inertia and tensor, one or
   several RK4 sub-steps), two steps each, with coils near, on the axis and beyond the dipole
-  switch, either current sign, N I = 0, a turning or a still chaser; every output compared.
+  switch, either current sign, N I = 0, a turning or a still chaser; every output compared, and
+  the compiled loads (``core_loads``) against ``loads`` at a stage of each step.
 * ``test_chaser_agrees_*``: >= 1000 random states (full or diagonal inertia, coil lever or
   none, gravity on/off, plain or projected RK4, sub-steps), the step and the coil outputs.
 * Bad inputs: the compiled model raises the Python reference's exception (it re-runs the step in
@@ -198,6 +199,10 @@ def test_target_agrees_bit_for_bit(earth):
                     m.set_coil(*coil)
                     m.step(t, h)
                 assert _target_outputs(cc) == _target_outputs(py), (combo, k, s, coil)
+                # the loads at a stage of that step (the C's own loads, as the tests of
+                # tests/test_bodies.py use them against the truths)
+                tau, stage = h * rng.choice([0.0, 0.5, 1.0, rng.random()]), _random_orbit_state(rng, 0.3)
+                assert _bits(cc.core_loads(t + tau, stage)) == _bits(py.loads(t + tau, stage))
                 t += h
             n += 1
     assert n == len(combos) * STATES_PER_TARGET_COMBO
@@ -241,6 +246,8 @@ def test_chaser_agrees_bit_for_bit():
         for _ in range(STATES_PER_CHASER_COMBO):
             py.state = cc.state = _random_orbit_state(rng, 0.02)
             assert _bits(cc.coil_outputs()) == _bits(py.coil_outputs())
+            stage = _random_orbit_state(rng, 0.02)
+            assert _bits(cc.core_loads(0.0, stage)) == _bits(py.loads(0.0, stage))
             t = rng.uniform(0.0, 1e5)
             for _ in range(2):
                 inputs = (_gauss3(rng, 0.5), _gauss3(rng, 0.05), _gauss3(rng, 1e-3), _gauss3(rng, 1e-3))

@@ -279,6 +279,17 @@ class TargetModel:
         (:meth:`stage_loads` without the reaction)."""
         return self.stage_loads(t, s)[0:2]
 
+    def core_loads(self, t: float, s) -> tuple[Vec3, Vec3]:
+        """:meth:`loads` as this model's core computes them: the compiled core's own loads when
+        ``core == "compiled"`` (the same bits; for the tests against independent truths)."""
+        if self._core is not None:
+            out = self._core.loads(t, self._t0, s, self.coil_centre_N, self.coil_velocity_N,
+                                   self.coil_axis_N, self.coil_ampere_turns_A, self.coil_radius_m,
+                                   self.omega_CN_N, self._BE0, self._BE_rate)
+            if out is not None:
+                return out
+        return self.loads(t, s)
+
     def stage_loads(self, t: float, s) -> tuple[Vec3, Vec3, tuple | None]:
         r"""Loads on the target at an RK4 stage, and the coil's reaction.
 
@@ -383,6 +394,7 @@ class TargetModel:
         """
         if self.igrf is not None:
             self._igrf_over_step(t, h, self.state)
+        self._t0 = t
         if self._core is not None:
             out = self._core.step(t, h, self.state, self.coil_centre_N, self.coil_velocity_N,
                                   self.coil_axis_N, self.coil_ampere_turns_A, self.coil_radius_m,
@@ -394,7 +406,6 @@ class TargetModel:
                 return
         n = substeps(h, self.internal_step_s)
         dt = h / n
-        self._t0 = t
         self._sums = (ZERO3,) * 4
         s = self.state
         for k in range(n):
@@ -492,6 +503,14 @@ class ChaserModel:
         F = add(gravity_force(s[0:3], self.mass_kg, self.mu), self._F_held_N)
         T_N = add(self.T_tc_N, cross(mat_vec(C, self.coil_offset_C), self.F_tc_N))
         return F, add(mat_t_vec(C, T_N), self.T_man_C)
+
+    def core_loads(self, t: float, s) -> tuple[Vec3, Vec3]:
+        """:meth:`loads` as this model's core computes them (as ``TargetModel.core_loads``)."""
+        if self._core is not None:
+            out = self._core.loads(t, s, self._F_held_N, self.T_man_C, self.F_tc_N, self.T_tc_N)
+            if out is not None:
+                return out
+        return self.loads(t, s)
 
     def step(self, t: float, h: float) -> None:
         """Advance by one communication step ``h`` [s] with the inputs of :meth:`set_inputs`

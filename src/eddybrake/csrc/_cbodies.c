@@ -289,12 +289,40 @@ static int TargetCore_init(TargetCore *self, PyObject *args, PyObject *kwds)
     return 0;
 }
 
+/* The inputs of a step from the Python arguments (centre, velocity, axis, NI, a, omega_C, B_E0,
+ * B_E_rate), the coil's constants (kept while N I and a stay) and the Taylor terms of the coil's
+ * free fall (TargetModel.coil_pose): 1 ok, 0 with a Python error (argument conversion), -1 where
+ * the Python raises (ValueError: bad coil centre for gravity). */
+static int target_inputs(TargetCore *self, PyObject *const *args, double t0, target_step *st)
+{
+    double NI, a;
+    if (!ebk_vec3(args[0], &st->centre, "centre_N") || !ebk_vec3(args[1], &st->velocity, "velocity_N")
+        || !ebk_vec3(args[2], &st->axis, "axis_N") || !as_double(args[3], &NI)
+        || !as_double(args[4], &a) || !ebk_vec3(args[5], &st->omega_C, "omega_CN_N")
+        || !ebk_vec3(args[6], &st->BE0, "B_E0") || !ebk_vec3(args[7], &st->BE_rate, "B_E_rate"))
+        return 0;
+    st->core = self;
+    st->t0 = t0;
+    st->sum_F = st->sum_T = st->sum_B = st->sum_Tc = V3_ZERO;
+    st->coil = self->coil_eddy && NI != 0.0;
+    if (!st->coil) return 1;
+    if (!(NI == self->NI && a == self->a)) {
+        self->coil_status = coil_loop_init(1.0, NI, a, &self->loop);
+        self->NI = NI;
+        self->a = a;
+    }
+    if (gravity_acceleration(st->centre, self->mu, &st->g)) return -1;
+    st->g_rate = gravity_rate(st->centre, st->velocity, self->mu);
+    return 1;
+}
+
 /* step(t, h, state, centre, velocity, axis, NI, a, omega_C, B_E0, B_E_rate)
  *   -> (state, F_tc_avg, T_tc_avg, B_coil, F_eddy, T_eddy_T), or None where Python raises */
 static PyObject *TargetCore_step(TargetCore *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    double t, h, NI, a, dt, k;
+    double t, h, dt, k;
     long n;
+    int ok;
     rb_state s;
     target_step st;
     vec3 F_tc, out[5];
@@ -303,28 +331,13 @@ static PyObject *TargetCore_step(TargetCore *self, PyObject *const *args, Py_ssi
         PyErr_SetString(PyExc_TypeError, "TargetCore.step takes 11 arguments");
         return NULL;
     }
-    if (!as_double(args[0], &t) || !as_double(args[1], &h) || !as_state(args[2], &s)
-        || !ebk_vec3(args[3], &st.centre, "centre_N") || !ebk_vec3(args[4], &st.velocity, "velocity_N")
-        || !ebk_vec3(args[5], &st.axis, "axis_N") || !as_double(args[6], &NI)
-        || !as_double(args[7], &a) || !ebk_vec3(args[8], &st.omega_C, "omega_CN_N")
-        || !ebk_vec3(args[9], &st.BE0, "B_E0") || !ebk_vec3(args[10], &st.BE_rate, "B_E_rate"))
-        return NULL;
-    st.core = self;
-    st.coil = self->coil_eddy && NI != 0.0;
-    if (st.coil && !(NI == self->NI && a == self->a)) {
-        self->coil_status = coil_loop_init(1.0, NI, a, &self->loop);
-        self->NI = NI;
-        self->a = a;
-    }
-    if (st.coil) {                  /* TargetModel.coil_pose's Taylor terms */
-        if (gravity_acceleration(st.centre, self->mu, &st.g)) Py_RETURN_NONE;
-        st.g_rate = gravity_rate(st.centre, st.velocity, self->mu);
-    }
+    if (!as_double(args[0], &t) || !as_double(args[1], &h) || !as_state(args[2], &s)) return NULL;
+    ok = target_inputs(self, args + 3, t, &st);
+    if (ok == 0) return NULL;
+    if (ok < 0) Py_RETURN_NONE;
     n = substeps(h, self->internal);
     if (n == 0) Py_RETURN_NONE;
     dt = h / (double)n;
-    st.t0 = t;
-    st.sum_F = st.sum_T = st.sum_B = st.sum_Tc = V3_ZERO;
     for (long i = 0; i < n; i++)
         if (rb_rk4_step(&s, t + (double)i * dt, dt, self->mass, &self->I, &self->Iinv,
                         target_weighted_loads, &st, 1, &s))
@@ -345,11 +358,42 @@ static PyObject *TargetCore_step(TargetCore *self, PyObject *const *args, Py_ssi
     return res;
 }
 
+/* loads(t, t0, state, centre, velocity, axis, NI, a, omega_C, B_E0, B_E_rate) -> (F_N, T_T) of
+ * TargetModel.loads at a stage state of the step that started at t0, or None where Python raises */
+static PyObject *TargetCore_loads(TargetCore *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    double t, t0, d[13];
+    int ok, has_reaction;
+    rb_state s;
+    target_step st;
+    vec3 F, T, reaction[4];
+    PyObject *f, *tt, *res;
+    if (nargs != 11) {
+        PyErr_SetString(PyExc_TypeError, "TargetCore.loads takes 11 arguments");
+        return NULL;
+    }
+    if (!as_double(args[0], &t) || !as_double(args[1], &t0) || !ebk_doubles(args[2], d, 13, "state"))
+        return NULL;
+    s = rb_from_doubles(d);
+    ok = target_inputs(self, args + 3, t0, &st);
+    if (ok == 0) return NULL;
+    if (ok < 0 || target_stage_loads(&st, t, &s, &F, &T, &has_reaction, reaction)) Py_RETURN_NONE;
+    f = ebk_tuple_vec3(F);
+    tt = f ? ebk_tuple_vec3(T) : NULL;
+    res = tt ? PyTuple_Pack(2, f, tt) : NULL;
+    Py_XDECREF(f);
+    Py_XDECREF(tt);
+    return res;
+}
+
 static PyMethodDef TargetCore_methods[] = {
     {"step", (PyCFunction)(void (*)(void))TargetCore_step, METH_FASTCALL,
      "step(t, h, state, centre_N, velocity_N, axis_N, ampere_turns_A, radius_m, omega_CN_N, "
      "B_E0, B_E_rate) -> (state, F_tc_avg_N, T_tc_avg_N, B_coil_N, F_eddy_N, T_eddy_T), or None "
      "where TargetModel.step raises"},
+    {"loads", (PyCFunction)(void (*)(void))TargetCore_loads, METH_FASTCALL,
+     "loads(t, t0, state, centre_N, velocity_N, axis_N, ampere_turns_A, radius_m, omega_CN_N, "
+     "B_E0, B_E_rate) -> (F_N, T_T) of TargetModel.loads, or None where it raises"},
     {NULL, NULL, 0, NULL}
 };
 
@@ -442,6 +486,33 @@ static PyObject *ChaserCore_step(ChaserCore *self, PyObject *const *args, Py_ssi
     return state_tuple(&s);
 }
 
+/* loads(t, state, F_held_N, T_man_C, F_tc_N, T_tc_N) -> (F_N, T_C) of ChaserModel.loads, or None
+ * where it raises */
+static PyObject *ChaserCore_loads(ChaserCore *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    double t;
+    rb_state s;
+    chaser_step st;
+    vec3 F, T;
+    PyObject *f, *tt, *res;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "ChaserCore.loads takes 6 arguments");
+        return NULL;
+    }
+    if (!as_double(args[0], &t) || !as_state(args[1], &s)
+        || !ebk_vec3(args[2], &st.F_held, "F_held_N") || !ebk_vec3(args[3], &st.T_man, "T_man_C")
+        || !ebk_vec3(args[4], &st.F_tc, "F_tc_N") || !ebk_vec3(args[5], &st.T_tc, "T_tc_N"))
+        return NULL;
+    st.core = self;
+    if (chaser_loads(&st, t, &s, 0.0, &F, &T)) Py_RETURN_NONE;
+    f = ebk_tuple_vec3(F);
+    tt = f ? ebk_tuple_vec3(T) : NULL;
+    res = tt ? PyTuple_Pack(2, f, tt) : NULL;
+    Py_XDECREF(f);
+    Py_XDECREF(tt);
+    return res;
+}
+
 /* coil_outputs(state) -> (centre, velocity, axis, omega_N, moment), or None where Python raises */
 static PyObject *ChaserCore_coil_outputs(ChaserCore *self, PyObject *arg)
 {
@@ -470,6 +541,9 @@ static PyMethodDef ChaserCore_methods[] = {
     {"step", (PyCFunction)(void (*)(void))ChaserCore_step, METH_FASTCALL,
      "step(t, h, state, F_held_N, T_man_C, F_tc_N, T_tc_N) -> state, or None where "
      "ChaserModel.step raises"},
+    {"loads", (PyCFunction)(void (*)(void))ChaserCore_loads, METH_FASTCALL,
+     "loads(t, state, F_held_N, T_man_C, F_tc_N, T_tc_N) -> (F_N, T_C) of ChaserModel.loads, or "
+     "None where it raises"},
     {"coil_outputs", (PyCFunction)ChaserCore_coil_outputs, METH_O,
      "coil_outputs(state) -> (coil_centre_N, coil_velocity_N, coil_axis_N, omega_CN_N, "
      "coil_moment_N), or None where ChaserModel.coil_outputs raises"},
