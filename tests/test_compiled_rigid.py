@@ -197,7 +197,8 @@ def test_derivative_and_projection_compiled_equal_python():
         q = _random_unit_quaternion(rng)
         w = s[10:13]
         H = rb.angular_momentum_N(q, w, I)
-        K = rb.rotational_kinetic_energy(w, I) * (1.0 + rng.choice([0.0, 1e-12, rng.uniform(-1e-7, 1e-7)]))
+        dK = rng.choice([0.0, 1e-12, rng.uniform(-1e-7, 1e-7)])   # none, tiny, a correction
+        K = rb.rotational_kinetic_energy(w, I) * (1.0 + dK)
         assert _bits(_crigid.project_rotational_invariants(q, H, K, J)) == _bits(
             rb.project_rotational_invariants(q, H, K, J)), i
 

@@ -16,7 +16,12 @@ and offers the paper's formulation as :func:`rk4_step_euler_parameters`.  See
 ``docs/physics/rigid_body.md`` for the derivation, the two misprints of the annex (eq 85 and
 eq 89) and the choice of quaternions.
 
-Everything here works on plain floats (no numpy): :func:`rk4_step` runs inside the FMUs.
+Everything here works on plain floats (no numpy): :func:`rk4_step` is the FMUs' pure-Python
+path and the one readable reference.  One function per equation (:func:`angular_acceleration`,
+:func:`derivative`, :func:`rk4_stage`, :func:`rk4_combine`, :func:`with_unit_quaternion`,
+:func:`project_rotational_invariants`); :func:`rk4_step` is one loop over :data:`RK4_STAGES`
+calling them.  The compiled hot path runs their C mirror, ``csrc/rigid_body.h``, written in the
+same operation order: it gives the same bits (``tests/test_compiled_rigid.py``).
 """
 from __future__ import annotations
 

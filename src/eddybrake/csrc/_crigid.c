@@ -131,7 +131,8 @@ PyMODINIT_FUNC PyInit__crigid(void)
 {
     PyObject *m = PyModule_Create(&module);
     if (m == NULL) return NULL;
-    if (PyModule_AddIntConstant(m, "RB_BAD_ARG", RB_BAD_ARG) || PyModule_AddIntConstant(m, "RB_BAD_QUAT", RB_BAD_QUAT)
+    if (PyModule_AddIntConstant(m, "RB_BAD_ARG", RB_BAD_ARG)
+        || PyModule_AddIntConstant(m, "RB_BAD_QUAT", RB_BAD_QUAT)
         || PyModule_AddIntConstant(m, "RB_NONFINITE", RB_NONFINITE)
         || PyModule_AddIntConstant(m, "RB_LOADS_FAILED", RB_LOADS_FAILED)) {
         Py_DECREF(m);

@@ -29,9 +29,9 @@ typedef int (*rb_loads_fn)(void *ctx, double t, const rb_state *s, double weight
 
 enum {
     RB_OK = 0,
-    RB_BAD_ARG = 1,       /* h or mass not > 0                   (Python: "h must be > 0 s"...) */
-    RB_BAD_QUAT = 2,      /* zero or NaN input quaternion      (Python: "non-zero finite quaternion") */
-    RB_NONFINITE = 3,     /* NaN or inf in the result          (Python: "became non-finite") */
+    RB_BAD_ARG = 1,       /* h or mass not > 0     (Python: "h must be > 0 s"...) */
+    RB_BAD_QUAT = 2,      /* zero or NaN input q   (Python: "non-zero finite quaternion") */
+    RB_NONFINITE = 3,     /* NaN or inf in result  (Python: "became non-finite") */
     RB_LOADS_FAILED = 16  /* first status free for the loads callbacks */
 };
 
