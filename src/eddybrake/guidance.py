@@ -11,11 +11,16 @@ Layers (all plain floats, stdlib only - this module runs inside the controller F
 * pure kernels, one equation each: :func:`distance_error` (35), :func:`distance_error_rate`
   (37), :func:`pointing_error_cosine` (36), :func:`pointing_error_rate_cosine` (38),
   :func:`pointing_error_linear2d` (52), :func:`pointing_error_vector` (3D generalisation of 52),
-  :func:`force_mc1` (39), :func:`force_mc2` (40), :func:`torque_mc1` (41), :func:`draw_chi` (46);
+  :func:`force_mc1` (39), :func:`force_mc2` (40), :func:`torque_mc1` (41), :func:`draw_chi` (46),
+  :func:`inaccurate_gains` (44), :func:`inaccurate_maneuvers` (47), :func:`delta_v` (42);
 * :func:`guidance_errors` - all control variables of one sensed state (eqs 34-38, 17, 52);
   :func:`maneuvers` - the three maneuvers for given gains ``R_m1..R_m5`` (eqs 39-41, 44);
-* :class:`DelayLine` - zero-order hold plus pure delay, exact interval averages (eq 47);
-* :class:`Controller` - the sampled controller with state save/restore (what the FMU wraps);
+* :class:`DelayLine` - zero-order hold plus pure delay, exact interval pieces (eq 47), and
+  :func:`hold_average` over them;
+* :class:`Controller` - the sampled controller with state save/restore (what the FMU wraps),
+  its step composed from the above; ``core="auto"`` runs the compiled mirror of that step
+  (``csrc/_ccontroller.c``, module ``eddybrake._ccontroller``: the same operations in the same
+  order, the same bits, tests/test_compiled_controller.py) when it can be loaded;
 * :func:`distance_loop_spectral_radius` - sampled-data stability of the 1-DOF distance loop.
 
 Timing of :meth:`Controller.step` (``t`` = communication point, ``h`` = step):
@@ -43,7 +48,8 @@ __all__ = [
     "pointing_error_rate_cosine", "pointing_error_linear2d", "pointing_error_rate_linear2d",
     "pointing_error_vector", "pointing_error_rate_vector", "pointing_angle",
     "relative_attitude_angle", "force_mc1", "force_mc2", "torque_mc1", "draw_chi",
-    "guidance_errors", "maneuvers", "nominal_gains",
+    "guidance_errors", "maneuvers", "nominal_gains", "inaccurate_gains", "inaccurate_maneuvers",
+    "hold_average", "delta_v",
     "sampled_pd_loop_characteristic_polynomial", "polynomial_roots",
     "sampled_pd_loop_spectral_radius", "distance_loop_spectral_radius",
 ]
@@ -676,10 +682,11 @@ def delta_v(pieces: Sequence[tuple[float, Sequence[float]]], mass_kg: float,
     """
     f1 = f2 = f12 = tq = 0.0
     for dur, v in pieces:
-        f1 += dur * norm((v[0], v[1], v[2]))
-        f2 += dur * norm((v[3], v[4], v[5]))
-        f12 += dur * norm((v[0] + v[3], v[1] + v[4], v[2] + v[5]))
-        tq += dur * norm((v[6], v[7], v[8]))
+        force1, force2 = v[0:3], v[3:6]
+        f1 += dur * norm(force1)
+        f2 += dur * norm(force2)
+        f12 += dur * norm(add(force1, force2))
+        tq += dur * norm(v[6:9])
     inv_m = 1.0 / mass_kg
     dv_torque = tq * inv_m / d_th_m
     return (f1 + f2) * inv_m + dv_torque, f12 * inv_m + dv_torque
