@@ -250,19 +250,14 @@ static int as_double(PyObject *o, double *x)
     return !(*x == -1.0 && PyErr_Occurred());
 }
 
-static int as_state(PyObject *o, rb_state *s)
+/* the tuple (a, b) of two 3-tuples (loads: force, torque) */
+static PyObject *vec3_pair(vec3 a, vec3 b)
 {
-    double d[13];
-    if (!ebk_doubles(o, d, 13, "state")) return 0;
-    *s = rb_from_doubles(d);
-    return 1;
-}
-
-static PyObject *state_tuple(const rb_state *s)
-{
-    double d[13];
-    rb_to_doubles(s, d);
-    return ebk_tuple_doubles(d, 13);
+    PyObject *pa = ebk_tuple_vec3(a), *pb = pa ? ebk_tuple_vec3(b) : NULL, *res;
+    res = pb ? PyTuple_Pack(2, pa, pb) : NULL;
+    Py_XDECREF(pa);
+    Py_XDECREF(pb);
+    return res;
 }
 
 static int TargetCore_init(TargetCore *self, PyObject *args, PyObject *kwds)
@@ -331,7 +326,7 @@ static PyObject *TargetCore_step(TargetCore *self, PyObject *const *args, Py_ssi
         PyErr_SetString(PyExc_TypeError, "TargetCore.step takes 11 arguments");
         return NULL;
     }
-    if (!as_double(args[0], &t) || !as_double(args[1], &h) || !as_state(args[2], &s)) return NULL;
+    if (!as_double(args[0], &t) || !as_double(args[1], &h) || !rb_from_py(args[2], &s)) return NULL;
     ok = target_inputs(self, args + 3, t, &st);
     if (ok == 0) return NULL;
     if (ok < 0) Py_RETURN_NONE;
@@ -349,7 +344,7 @@ static PyObject *TargetCore_step(TargetCore *self, PyObject *const *args, Py_ssi
     out[2] = v3_scale(k, st.sum_B);
     out[3] = v3_neg(F_tc);
     out[4] = v3_scale(k, st.sum_Tc);
-    items[0] = state_tuple(&s);
+    items[0] = rb_to_py(&s);
     for (int i = 0; i < 5; i++) items[i + 1] = items[0] ? ebk_tuple_vec3(out[i]) : NULL;
     res = NULL;
     if (items[0] && items[1] && items[2] && items[3] && items[4] && items[5])
@@ -362,28 +357,20 @@ static PyObject *TargetCore_step(TargetCore *self, PyObject *const *args, Py_ssi
  * TargetModel.loads at a stage state of the step that started at t0, or None where Python raises */
 static PyObject *TargetCore_loads(TargetCore *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    double t, t0, d[13];
+    double t, t0;
     int ok, has_reaction;
     rb_state s;
     target_step st;
     vec3 F, T, reaction[4];
-    PyObject *f, *tt, *res;
     if (nargs != 11) {
         PyErr_SetString(PyExc_TypeError, "TargetCore.loads takes 11 arguments");
         return NULL;
     }
-    if (!as_double(args[0], &t) || !as_double(args[1], &t0) || !ebk_doubles(args[2], d, 13, "state"))
-        return NULL;
-    s = rb_from_doubles(d);
+    if (!as_double(args[0], &t) || !as_double(args[1], &t0) || !rb_from_py(args[2], &s)) return NULL;
     ok = target_inputs(self, args + 3, t0, &st);
     if (ok == 0) return NULL;
     if (ok < 0 || target_stage_loads(&st, t, &s, &F, &T, &has_reaction, reaction)) Py_RETURN_NONE;
-    f = ebk_tuple_vec3(F);
-    tt = f ? ebk_tuple_vec3(T) : NULL;
-    res = tt ? PyTuple_Pack(2, f, tt) : NULL;
-    Py_XDECREF(f);
-    Py_XDECREF(tt);
-    return res;
+    return vec3_pair(F, T);
 }
 
 static PyMethodDef TargetCore_methods[] = {
@@ -471,7 +458,7 @@ static PyObject *ChaserCore_step(ChaserCore *self, PyObject *const *args, Py_ssi
         PyErr_SetString(PyExc_TypeError, "ChaserCore.step takes 7 arguments");
         return NULL;
     }
-    if (!as_double(args[0], &t) || !as_double(args[1], &h) || !as_state(args[2], &s)
+    if (!as_double(args[0], &t) || !as_double(args[1], &h) || !rb_from_py(args[2], &s)
         || !ebk_vec3(args[3], &st.F_held, "F_held_N") || !ebk_vec3(args[4], &st.T_man, "T_man_C")
         || !ebk_vec3(args[5], &st.F_tc, "F_tc_N") || !ebk_vec3(args[6], &st.T_tc, "T_tc_N"))
         return NULL;
@@ -483,7 +470,7 @@ static PyObject *ChaserCore_step(ChaserCore *self, PyObject *const *args, Py_ssi
         if (rb_rk4_step(&s, t + (double)i * dt, dt, self->mass, &self->I, &self->Iinv,
                         chaser_loads, &st, self->conserve, &s))
             Py_RETURN_NONE;
-    return state_tuple(&s);
+    return rb_to_py(&s);
 }
 
 /* loads(t, state, F_held_N, T_man_C, F_tc_N, T_tc_N) -> (F_N, T_C) of ChaserModel.loads, or None
@@ -494,23 +481,17 @@ static PyObject *ChaserCore_loads(ChaserCore *self, PyObject *const *args, Py_ss
     rb_state s;
     chaser_step st;
     vec3 F, T;
-    PyObject *f, *tt, *res;
     if (nargs != 6) {
         PyErr_SetString(PyExc_TypeError, "ChaserCore.loads takes 6 arguments");
         return NULL;
     }
-    if (!as_double(args[0], &t) || !as_state(args[1], &s)
+    if (!as_double(args[0], &t) || !rb_from_py(args[1], &s)
         || !ebk_vec3(args[2], &st.F_held, "F_held_N") || !ebk_vec3(args[3], &st.T_man, "T_man_C")
         || !ebk_vec3(args[4], &st.F_tc, "F_tc_N") || !ebk_vec3(args[5], &st.T_tc, "T_tc_N"))
         return NULL;
     st.core = self;
     if (chaser_loads(&st, t, &s, 0.0, &F, &T)) Py_RETURN_NONE;
-    f = ebk_tuple_vec3(F);
-    tt = f ? ebk_tuple_vec3(T) : NULL;
-    res = tt ? PyTuple_Pack(2, f, tt) : NULL;
-    Py_XDECREF(f);
-    Py_XDECREF(tt);
-    return res;
+    return vec3_pair(F, T);
 }
 
 /* coil_outputs(state) -> (centre, velocity, axis, omega_N, moment), or None where Python raises */
@@ -520,7 +501,7 @@ static PyObject *ChaserCore_coil_outputs(ChaserCore *self, PyObject *arg)
     mat3 C;
     vec3 lever, omega_N, axis, out[5];
     PyObject *items[5], *res = NULL;
-    if (!as_state(arg, &s)) return NULL;
+    if (!rb_from_py(arg, &s)) return NULL;
     C = quat_to_dcm(s.q);
     lever = m3_vec(&C, self->offset);
     omega_N = m3_vec(&C, s.w);
