@@ -11,6 +11,13 @@ sub-steps, the inputs held over the step.
 The FMU scripts (``src/target_fmu``, ``src/chaser_fmu``) only marshal FMI variables into these
 classes, so the physics can be run and tested without FMI (and the benchmarks compare the two).
 
+This module is the readable reference: the loads are composed of the one function per equation
+of ``orbit``, ``gravity_gradient``, ``eddy``, ``coil`` and ``vec`` (docs/physics/eddy.md lists
+which).  The same steps exist compiled, ``csrc/_cbodies.c`` (module ``eddybrake._cbodies``),
+written operation for operation after this code, so they give the same bits
+(tests/test_compiled_bodies.py); the models run it where it loads (``core="auto"``) and fall back
+to this code otherwise, or for a step the C rejects (the Python step then raises its own error).
+
 Reactions as step averages
 --------------------------
 The target's RK4 step changes its momentum by the RK4 quadrature of the loads,
