@@ -13,7 +13,8 @@ round's figure is its median batch, the result the best of ``--repeats`` rounds)
 
 * ``monolithic``: ``Monolithic.step``;
 * ``co-sim``: ``orchestrator.master.Master.do_step`` (Gauss-Seidel, nothing recorded, no
-  conditions) - the ratio of issue 9 (target: co-sim <= 1.5x monolithic);
+  conditions; its compiled step where built) - the ratio of issue 17 (target with the compiled
+  physics core: co-sim <= 3x monolithic; issue 9's 1.5x was for the Python physics);
 * ``co-sim + conditions``: the same with the case's stop and warning conditions evaluated
   after every step as ``run.py`` does (``conditions.FirstTrue`` on the master's buffers; still
   nothing recorded: ``bench/memory_bench.py`` measures recording).
@@ -26,7 +27,7 @@ round's figure is its median batch, the result the best of ``--repeats`` rounds)
 The three co-simulation contenders all reproduce the monolithic trajectory bit for bit.
 
 Also printed: the wall time these figures project for the full Ariane-4 case (1.634e6 steps to
-3 deg/s; issue 9 target: <= 3 min, i.e. <= 110 us per step).  Markdown on stdout.
+3 deg/s; issue 17 target: <= 45 s, i.e. <= 27.5 us per step).  Markdown on stdout.
 """
 from __future__ import annotations
 
@@ -49,8 +50,9 @@ from cases_bench import child_main, measure_in_children  # noqa: E402  (bench/ i
 CASES = ("ariane4", "ariane5", "sphere2d", "envisat")
 BATCH = 10
 ARIANE4_STEPS = 1.634e6      # full Ariane-4 case to 3 deg/s (the lead's run of run.py)
-TARGET_RATIO = 1.5
-TARGET_US = 180.0 / ARIANE4_STEPS * 1e6
+TARGET_RATIO = 3.0           # issue 17, compiled physics core
+TARGET_S = 45.0              # issue 17: full Ariane-4 case
+TARGET_US = TARGET_S / ARIANE4_STEPS * 1e6
 clock = time.perf_counter
 
 
@@ -162,7 +164,7 @@ def format_results(results: list[dict]) -> str:
                  f"{u['cosim_conditions'] / u['monolithic']:.2f} | {u['parallel_conditions']:.1f} "
                  f"({', '.join(r['workers']) or 'none'}) | {u['parallel_conditions'] / u['monolithic']:.2f} | "
                  f"{'bit for bit' if r['same_trajectory'] else 'NO'} |")
-    L += ["", f"Target (issue 9): co-sim / monolithic <= {TARGET_RATIO}: "
+    L += ["", f"Target (issue 17): co-sim / monolithic <= {TARGET_RATIO}: "
           + ", ".join(f"{r['case']} {'met' if r['us']['cosim'] / r['us']['monolithic'] <= TARGET_RATIO else 'not met'}"
                       for r in results) + "."]
     a4 = [r for r in results if r["case"] == "ariane4"]
@@ -171,7 +173,7 @@ def format_results(results: list[dict]) -> str:
         proj = lambda x: f"{x * ARIANE4_STEPS * 1e-6:.0f} s ({x * ARIANE4_STEPS * 1e-6 / 60:.1f} min)"  # noqa: E731
         L += ["", f"Projected full Ariane-4 case ({ARIANE4_STEPS:.4g} steps to 3 deg/s, without recording): "
               f"monolithic {proj(u['monolithic'])}, co-sim {proj(u['cosim'])}, co-sim + conditions "
-              f"{proj(u['cosim_conditions'])}, parallel + conditions {proj(u['parallel_conditions'])}; the target <= 3 min needs <= {TARGET_US:.0f} us/step "
+              f"{proj(u['cosim_conditions'])}, parallel + conditions {proj(u['parallel_conditions'])}; the target <= {TARGET_S:.0f} s needs <= {TARGET_US:.1f} us/step "
               f"(the monolithic loop alone is at {u['monolithic'] / TARGET_US:.2f}x of it)."]
     for r in results:
         L.append(f"- {r['case']}: {r['steps']} steps per round, best of {r['repeats']}; condition hits over "
