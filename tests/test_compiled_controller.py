@@ -310,3 +310,26 @@ def test_compiled_state_checks():
     with pytest.raises(ValueError, match="DelayLine state is for delay_s=1.0"):
         b.set_state(a.get_state())
     assert bits(b.get_state()) == bits(Controller(dict(COMBOS[0], delay_s=2.0)).get_state())
+
+
+def test_compiled_type_errors_leave_the_state_alone():
+    """Programming errors at the compiled type's boundary are Python errors (TypeError, or the
+    random callable's own exception), and the step changes nothing."""
+    ctrl = Controller(COMBOS[3], core="compiled")
+    s = random_sensed(random.Random(SEED), 0, ctrl._axis_C)
+    ctrl.step(0.0, 1.0, s)
+    before = bits(ctrl.get_state())
+    core = ctrl._core
+    with pytest.raises(TypeError, match="takes 4 arguments"):
+        core.step(1.0, 1.0, s)
+
+    def broken():
+        raise RuntimeError("no draws today")
+    with pytest.raises(RuntimeError, match="no draws today"):
+        core.step(1.0, 1.0, s, broken)
+    with pytest.raises(TypeError):
+        core.step(1.0, 1.0, s, lambda: "0.5")
+    assert bits(ctrl.get_state()) == before
+    with pytest.raises(TypeError, match="out_type"):
+        _ccontroller.Controller((1.0, 0.0, 0.0), 10.0, 0.0, 0, 0, 1402.0, g.ControllerParams().inertia_C,
+                                (1.0,) * 5, 0.0, 0, 1.65, 0.0, dict)

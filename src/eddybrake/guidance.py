@@ -547,8 +547,8 @@ def guidance_errors(s: Sensed, coil_axis_C: Vec3, d: float, theta_d: float = 0.0
     u_r = scale(inv_r, r)
     u_r_dot = scale(inv_r, sub(r_dot, scale(dot(u_r, r_dot), u_r)))
     m_hat = quat_rotate(q_CN, coil_axis_C)            # coil axis in N
-    omega_c = quat_rotate(q_CN, omega_CN_C)         # chaser inertial rate in N
-    omega_t = quat_rotate(q_TN, omega_TN_T)       # target inertial rate in N
+    omega_c = quat_rotate(q_CN, omega_CN_C)           # chaser inertial rate in N
+    omega_t = quat_rotate(q_TN, omega_TN_T)           # target inertial rate in N
     q_NC = quat_conj(q_CN)                            # quat_rotate(q_NC, .): N -> C components
 
     eps_r = distance_error(r_norm, d)                                       # eq 35

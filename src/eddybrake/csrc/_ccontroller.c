@@ -573,6 +573,8 @@ static PyObject *Controller_step(ControllerObject *self, PyObject *const *args, 
     else {
         issued = inaccurate_maneuvers(&nominal, chi);
     }
+    /* (room again: `random` is any callable, and may have run code that changed the line) */
+    if (!delay_reserve(line, line->n + 1) || !scratch_reserve(self, line->n + 1)) return NULL;
     double command[WIDTH] = {issued.f1.x, issued.f1.y, issued.f1.z, issued.f2.x, issued.f2.y,
                              issued.f2.z, issued.tq.x, issued.tq.y, issued.tq.z};
 
