@@ -11,7 +11,9 @@ so that the load of a shared machine falls on all of them alike; a round's figur
 batch, the result the best round.  The contenders:
 
 * ``co-sim``: ``orchestrator.master.Master`` (Gauss-Seidel, nothing recorded, no stop
-  conditions) - the total;
+  conditions) - the total, with the master's compiled step where built (docs/master.md);
+* ``co-sim, Python loop``: the same master on its Python loop (``compiled_step=False``), the
+  loop the next two contenders instrument and stub;
 * ``instrumented``: another Master whose ctypes ``fmi2SetReal``/``fmi2DoStep``/``fmi2GetReal``
   of each FMU are wrapped in ``perf_counter`` pairs: the **FMI calls** of each FMU as the master
   sees them (everything behind the call: ctypes, shim, pythonfmu C++, the slave, the physics);
@@ -26,8 +28,9 @@ batch, the result the best round.  The contenders:
 * ``monolithic``: the same loop without clocks (``Monolithic.step``).
 
 Derived: **FMI layer** of an FMU = its FMI calls - its physics (the two measured separately, as
-``bench/fmu_bench.py`` does); **residual** = total - (master overhead + all FMI calls), what the
-separate measurements do not account for (interaction, caches, the instrumentation).
+``bench/fmu_bench.py`` does); **residual** = total of the Python loop - (master overhead + all FMI
+calls), what the separate measurements do not account for (interaction, caches, the
+instrumentation).
 
 ``--profile-steps``: a sampling profile of the bare master on ``ariane4`` (py-spy, Python frames,
 if installed in the venv, else cProfile): time in the physics core, in the FMU scripts and
@@ -162,7 +165,7 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     # the instrumented and stubbed masters wrap or replace the per-step FMI calls in Python, so they
     # run the master's Python loop (compiled_step=False); co-sim is the master as run.py builds it
     masters = {k: Master(structure, step_size=h, record=[], parallel=False, compiled_step="auto" if k == "cosim" else False)
-               for k in ("cosim", "instr", "stub")}
+               for k in ("cosim", "cosim_py", "instr", "stub")}
     for m in masters.values():
         m.initialize()
     # imported only now: the FMUs, instantiated first, have put the core they ship (in the SSP) on
@@ -182,7 +185,8 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     for sl in masters["stub"].slaves.values():
         sl._set = sl._get = sl._do = _stub
     c_clock, c_stub = _clock_cost(), _stub_cost()
-    co, stub, instr = masters["cosim"].do_step, masters["stub"].do_step, masters["instr"].do_step
+    co, co_py = masters["cosim"].do_step, masters["cosim_py"].do_step
+    stub, instr = masters["stub"].do_step, masters["instr"].do_step
     core_m, plain = mono["core"], mono["plain"].step
 
     def run_cosim(out):
@@ -190,6 +194,12 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
         for _ in range(BATCH):
             co()
         out["total"].append(clock() - t0)
+
+    def run_cosim_py(out):
+        t0 = clock()
+        for _ in range(BATCH):
+            co_py()
+        out["total_py"].append(clock() - t0)
 
     def run_stub(out):
         t0 = clock()
@@ -223,7 +233,7 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
             plain()
         out["monolithic"].append(clock() - t0)
 
-    contenders = [run_cosim, run_stub, run_instr, run_core, run_plain]
+    contenders = [run_cosim, run_cosim_py, run_stub, run_instr, run_core, run_plain]
     per_round = collections.defaultdict(list)
     n_batches = max(1, steps // BATCH)
     for _ in range(repeats):
@@ -282,19 +292,22 @@ def derive(r: dict) -> dict:
     fmi = sum(p["calls"] for p in per.values())
     core = sum(p["core"] for p in per.values())
     total = us["total"]
-    return {"per": per, "total": total, "rtf": r["step_s"] / (total * 1e-6), "master": us["master"],
-            "fmi_calls": fmi, "core": core, "layer": fmi - core, "residual": total - us["master"] - fmi,
+    total_py = us.get("total_py", total)   # the master's Python loop, which the breakdown instruments
+    return {"per": per, "total": total, "total_py": total_py, "rtf": r["step_s"] / (total * 1e-6),
+            "master": us["master"], "fmi_calls": fmi, "core": core, "layer": fmi - core,
+            "residual": total_py - us["master"] - fmi,
             "monolithic": us["monolithic"], "glue": us["monolithic"] - core,
             "ratio": total / us["monolithic"], "instrumented": us["instrumented"]}
 
 
 def format_cases(results: list[dict]) -> str:
-    L = ["| case | h [s] | co-sim us/step | real-time factor | master overhead | FMI layer (all FMUs) "
-         "| physics (all FMUs) | residual | monolithic us/step | co-sim / monolithic |",
-         "|---|---|---|---|---|---|---|---|---|---|"]
+    L = ["| case | h [s] | co-sim us/step | real-time factor | co-sim, master's Python loop | master overhead "
+         "(Python loop) | FMI layer (all FMUs) | physics (all FMUs) | residual (of the Python loop) | monolithic us/step "
+         "| co-sim / monolithic |",
+         "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         d = derive(r)
-        L.append(f"| {r['case']} | {r['step_s']:g} | {d['total']:.1f} | {d['rtf']:,.0f} | {d['master']:.1f} | "
+        L.append(f"| {r['case']} | {r['step_s']:g} | {d['total']:.1f} | {d['rtf']:,.0f} | {d['total_py']:.1f} | {d['master']:.1f} | "
                  f"{d['layer']:.1f} | {d['core']:.1f} | {d['residual']:+.1f} | {d['monolithic']:.1f} | "
                  f"{d['ratio']:.2f} |")
     L += ["", "Per FMU (us per macro step): the FMI calls as the master sees them (fmi2SetReal / fmi2DoStep / "
