@@ -10,9 +10,9 @@
   UndefinedBehaviorSanitizer debug build of the modules (``tools/build_ccore.py --sanitize``),
   loaded from its own folder (``EDDYBRAKE_CCORE_DIR``) with the sanitizer runtimes preloaded.
 
-The FMUs run in fresh interpreters without the repository's ``src/`` on ``sys.path`` (the venv's
-editable install puts it there, and ``eddybrake.PackagePath`` would then find the repository's
-modules), so each one runs on what its own ``resources/`` holds.  Without a compiled module in the
+The FMUs run in fresh interpreters without any other copy of ``eddybrake`` on ``sys.path`` (the
+venv's editable install puts the repository's ``src/`` there, and ``eddybrake.PackagePath`` would
+then find its modules), so each one runs on what its own ``resources/`` holds.  Without a compiled module in the
 repository (not built, no compiler) the tests that need one skip, and fail when ``CI`` is set.
 """
 from __future__ import annotations
@@ -41,11 +41,12 @@ AGREEMENT_RTOL = 0.0
 #: Runs the FMUs of argv[1] (JSON list of paths) side by side, standalone (their own start
 #: values, no connections), STEPS steps of 1 s; prints JSON: per FMU physics_core, the log
 #: (status, category, text), the Real outputs after every step, and which eddybrake._c* modules
-#: the process loaded (file names).
+#: the process loaded (their files).
 RUNNER = r"""
 import json, os, sys
-repo = os.path.realpath(sys.argv[3])
-sys.path[:] = [p for p in sys.path if os.path.realpath(p or ".") not in (repo, os.path.join(repo, "src"))]
+# no eddybrake but the FMUs' own: drop every entry with the package (the repository's src/, where
+# the venv's editable install points, or any other copy)
+sys.path[:] = [p for p in sys.path if not os.path.isfile(os.path.join(p or ".", "eddybrake", "__init__.py"))]
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
@@ -77,8 +78,7 @@ for step in range(steps):
         status = r["fmu"].doStep(float(step), 1.0)
         assert status in (0, None), (status, r["log"])
         r["rows"].append(r["fmu"].getReal(r["outs"]))
-loaded = sorted(os.path.basename(getattr(m, "__file__", "") or "") for n, m in list(sys.modules.items())
-                if n.startswith("eddybrake._c"))
+loaded = sorted(getattr(m, "__file__", "") or n for n, m in list(sys.modules.items()) if n.startswith("eddybrake._c"))
 for r in runs:
     r["fmu"].terminate()
     r["fmu"].freeInstance()
@@ -190,6 +190,7 @@ def test_without_the_module_the_fmus_run_the_reference_and_say_so_once(fmus, str
     need_compiled("compiled against fall-back")
     compiled = run_fmus(fmus, tmp_path / "compiled")
     assert compiled["loaded"], "the FMUs loaded no compiled module"
+    assert not [f for f in compiled["loaded"] if Path(f).resolve().is_relative_to(REPO)], compiled["loaded"]
     for fmu, b, c in zip(fmus, bare["runs"], compiled["runs"]):
         assert c["core"] == "compiled", fmu.name
         assert core_messages(c["log"]) == [], c["log"]
