@@ -102,10 +102,10 @@ class ChaserBody(FmuSlave):
 
     def _build_model(self, state):
         model = ChaserModel(self.mass_kg, symmetric_tensor(self, "inertia_C"), state,
-                           coil_offset_C=tuple(self.coil_offset_C), coil_axis_C=tuple(self.coil_axis_C),
-                           coil_radius_m=self.coil_radius_m, coil_turns=self.coil_turns,
-                           coil_current_A=self.coil_current_A, mu=self.mu_m3_s2,
-                           internal_step_s=self.internal_step_s)
+                            coil_offset_C=tuple(self.coil_offset_C), coil_axis_C=tuple(self.coil_axis_C),
+                            coil_radius_m=self.coil_radius_m, coil_turns=self.coil_turns,
+                            coil_current_A=self.coil_current_A, mu=self.mu_m3_s2,
+                            internal_step_s=self.internal_step_s)
         self.use_core(model)
         return model
 

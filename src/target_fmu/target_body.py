@@ -134,13 +134,13 @@ class TargetBody(FmuSlave):
 
     def _build_model(self, state):
         model = TargetModel(self.mass_kg, symmetric_tensor(self, "inertia_T"), symmetric_tensor(self, "tensor_T"),
-                           self.mu_eff, state, mu=self.mu_m3_s2, gravity=bool(self.gravity_on),
-                           gravity_gradient=bool(self.gravity_gradient_on), coil_eddy=bool(self.coil_eddy_on),
-                           coil_field=COIL_FIELD[self.coil_field_model],
-                           earth_field=EARTH_FIELD[self.earth_field_model],
-                           earth_dipole_A_m2=self.earth_dipole_A_m2, internal_step_s=self.internal_step_s,
-                           epoch_jd=2451545.0 + self.epoch_J2000_s / 86400.0, igrf_nmax=self.igrf_nmax,
-                           earth_field_rate=bool(self.earth_field_rate_on))
+                            self.mu_eff, state, mu=self.mu_m3_s2, gravity=bool(self.gravity_on),
+                            gravity_gradient=bool(self.gravity_gradient_on), coil_eddy=bool(self.coil_eddy_on),
+                            coil_field=COIL_FIELD[self.coil_field_model],
+                            earth_field=EARTH_FIELD[self.earth_field_model],
+                            earth_dipole_A_m2=self.earth_dipole_A_m2, internal_step_s=self.internal_step_s,
+                            epoch_jd=2451545.0 + self.epoch_J2000_s / 86400.0, igrf_nmax=self.igrf_nmax,
+                            earth_field_rate=bool(self.earth_field_rate_on))
         self.use_core(model)
         return model
 
