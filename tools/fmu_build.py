@@ -9,7 +9,8 @@ Steps of :func:`build_fmu` (details in docs/fmu_build.md):
 2. :func:`postprocess_model_description` adds what pythonfmu does not write:
    ``UnitDefinitions`` (SI base-unit exponents, tools/fmu_units.py), checks that every Real
    has a ``unit`` and every variable a ``description``, rebuilds ``ModelStructure`` (Outputs
-   and InitialUnknowns), and makes sure there is a ``DefaultExperiment``.
+   and InitialUnknowns), makes sure there is a ``DefaultExperiment`` and writes
+   ``generationDateAndTime`` as ``YYYY-MM-DDThh:mm:ssZ`` (UTC, as FMI 2.0 and VDMCheck want).
 3. The linux64 binary is replaced by the status shim (tools/fmi2_shim/fmi2_status_shim.c,
    compiled with ``cc`` and cached in build/fmi2_shim/), which loads the untouched pythonfmu
    binary shipped next to it as ``pythonfmu-export.so``; ``documentation/index.html`` lists
@@ -117,6 +118,24 @@ def _effective_initial(causality: str, variability: str, initial: Optional[str])
     return None
 
 
+def fmi2_date_and_time(value: str) -> str:
+    """``generationDateAndTime`` as FMI 2.0 (section 2.2.1) asks: UTC, ``YYYY-MM-DDThh:mm:ssZ``.
+
+    pythonfmu writes ``datetime.isoformat`` (``2026-12-20T10:09:22+00:00``), which VDMCheck
+    rejects; any ISO 8601 time with a UTC offset is converted to UTC, seconds truncated.
+    """
+    from datetime import datetime, timezone
+    try:
+        moment = datetime.fromisoformat(value.strip())
+    except ValueError:
+        raise FmuBuildError(f"modelDescription.xml: generationDateAndTime {value!r} is not an "
+                            "ISO 8601 date and time") from None
+    if moment.tzinfo is None:
+        raise FmuBuildError(f"modelDescription.xml: generationDateAndTime {value!r} has no time "
+                            "zone, so it cannot be written in UTC")
+    return moment.astimezone(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
 def postprocess_model_description(xml: bytes, default_experiment: Optional[dict] = None) -> bytes:
     """Return modelDescription.xml with units, descriptions checked and a full ModelStructure.
 
@@ -196,6 +215,8 @@ def postprocess_model_description(xml: bytes, default_experiment: Optional[dict]
     for child in list(root):
         root.remove(child)
     root.extend(children)
+    if root.get("generationDateAndTime") is not None:
+        root.set("generationDateAndTime", fmi2_date_and_time(root.get("generationDateAndTime")))
     tool = root.get("generationTool", "PythonFMU")
     if "fmu_build" not in tool:
         root.set("generationTool", f"{tool} + eddybrake tools/fmu_build.py")
