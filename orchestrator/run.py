@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Run an SSP system of FMI 2.0 co-simulation FMUs: ``python orchestrator/run.py ssp/ariane4.ssp``.
 
-Writes ``DIR/results.csv`` (streamed), ``DIR/summary.json`` and PNG plots.  Stop conditions come
+Writes ``DIR/results.csv`` (streamed), ``DIR/summary.json``, PNG plots and ``DIR/report.html``
+(orchestrator/report_html.py).  Stop conditions come
 from ``--until``/``--fail-if`` and from the case's own annotation (``org.eddybrake.run`` in the
 SSD's DefaultExperiment, see docs/ssp.md); the first that holds ends the run and names the reason.
 Warning conditions (``--warn-if``, ``kind="warning"``) are reported the first time they hold and
@@ -34,7 +35,7 @@ RUN_ANNOTATION = "org.eddybrake.run"
 EB_NS = "https://eddybrake.org/SSP/RunAnnotations"
 KINDS = ("goal", "failure", "warning")
 #: options that may be given with --resume (the others come from the checkpoint)
-RESUME_OPTIONS = ("resume", "quiet", "no_plots", "checkpoint_every", "parallel")
+RESUME_OPTIONS = ("resume", "quiet", "no_plots", "no_report", "checkpoint_every", "parallel")
 MAX_STEPS = 1e15
 
 
@@ -75,6 +76,11 @@ def _parser() -> argparse.ArgumentParser:
                         "the SSP and the options come from the checkpoint (only --quiet, --no-plots, "
                         "--checkpoint-every and --parallel may be given)")
     p.add_argument("--no-plots", action="store_true", help="do not draw the PNG plots")
+    p.add_argument("--no-report", action="store_true",
+                   help="do not write DIR/report.html (the self-contained HTML report, orchestrator/report_html.py)")
+    p.add_argument("--report-js", metavar="FILE", default=None,
+                   help="report.html loads plotly.js from FILE (written there if missing) instead of embedding "
+                        "it: one copy for the runs of a sweep")
     p.add_argument("--no-case-conditions", action="store_true",
                    help="ignore the stop and warning conditions stored in the SSD annotation")
     p.add_argument("--allow-unknown-parameters", action="store_true",
@@ -149,6 +155,8 @@ def _resumed_args(args: argparse.Namespace) -> tuple[argparse.Namespace, dict]:
     ck = checkpoint.read(out_dir)
     stored = dict(ck["args"])
     stored.setdefault("parallel", "auto")      # checkpoints written before --parallel existed
+    stored.setdefault("no_report", False)      # ... and before report.html
+    stored.setdefault("report_js", None)
     if set(stored) != set(defaults):
         raise CheckpointError(f"{out_dir / checkpoint.FILE}: the checkpoint's options "
                               f"({', '.join(sorted(stored))}) are not those of this run.py")
@@ -157,6 +165,7 @@ def _resumed_args(args: argparse.Namespace) -> tuple[argparse.Namespace, dict]:
     new.resume = str(out_dir)
     new.quiet = args.quiet or stored["quiet"]
     new.no_plots = args.no_plots or stored["no_plots"]
+    new.no_report = args.no_report or stored["no_report"]
     if args.checkpoint_every is not None:
         new.checkpoint_every = args.checkpoint_every
     if args.parallel != defaults["parallel"]:
@@ -399,6 +408,13 @@ def _main(argv=None) -> int:
             plot_results(out_dir / "results.csv", out_dir)
         except Exception as exc:  # plots never lose a run
             print(f"warning: plots failed: {exc}", file=sys.stderr)
+    if not args.no_report:
+        try:
+            from orchestrator.report_html import write_run_report
+            write_run_report(out_dir, summary, structure, [(c.text, r, k) for c, r, k in conditions],
+                             master.messages, js_file=args.report_js)
+        except Exception as exc:  # the report never loses a run
+            print(f"warning: report.html failed: {exc}", file=sys.stderr)
     print(f"{summary['stop_reason']}; {master.steps} steps, {sim:g} s simulated in {wall:.1f} s -> {out_dir}")
     if summary.get("checkpoint"):
         print(f"continue with: python orchestrator/run.py --resume {out_dir}")

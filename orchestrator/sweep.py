@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Parameter sweeps, Monte-Carlo dispersions and the Delta-V optimisation of tau_m1..tau_m5, on Dask.
 
-``python orchestrator/sweep.py {grid,random,montecarlo,optimise,rank} --help``
+``python orchestrator/sweep.py {grid,random,montecarlo,optimise,rank,plot,report} --help``
 
 Every run is one ``orchestrator/run.py`` co-simulation, started as a subprocess from a task in a
 ``dask.distributed`` worker process (the FMUs load per process; a crash kills only that run).  By
@@ -117,7 +117,8 @@ class RunSpec:
     def argv(self, out_dir: Path) -> list[str]:
         cmd = [sys.executable, str(Path(self.repo) / "orchestrator" / "run.py"), self.ssp,
                "--output-dir", str(out_dir), "--quiet", "--no-plots",
-               "--parallel", "off"]      # the sweep fills the CPUs with runs already
+               "--parallel", "off",      # the sweep fills the CPUs with runs already
+               "--report-js", str(Path(out_dir).parent / "plotly.min.js")]   # one copy for all runs' report.html
         if self.stop_time is not None:
             cmd += ["--stop-time", repr(float(self.stop_time))]
         if self.output_interval is not None:
@@ -1296,6 +1297,30 @@ def cmd_plot(args) -> int:
     return 0
 
 
+def cmd_report(args) -> int:
+    """report.html of a finished sweep (orchestrator/report_html.py) from its results.csv and
+    sweep.json, with links to the runs' own report.html."""
+    from orchestrator.report_html import write_sweep_report
+    out = Path(args.dir)
+    table = out / "results.csv"
+    if not table.is_file():
+        raise UsageError(f"report: {table}: no such file (DIR must be the --out folder of a sweep)")
+    with open(table, newline="") as f:
+        header = next(csv.reader(f), [])
+    if "status" not in header or "run_id" not in header:
+        raise UsageError(f"report: {table} is not a sweep table (no run_id/status columns)")
+    params = header[header.index("run_id") + 1:header.index("status")]
+    meta = {}
+    if (out / "sweep.json").is_file():
+        try:
+            meta = json.loads((out / "sweep.json").read_text())
+        except ValueError as exc:
+            raise UsageError(f"report: {out / 'sweep.json'}: not JSON: {exc}") from None
+    runs_dir = Path(args.runs_dir or meta.get("runs_dir") or REPO / "results" / "sweeps" / "runs")
+    print(write_sweep_report(out, read_table(table), params, meta, runs_dir))
+    return 0
+
+
 # --- command line ------------------------------------------------------------------------------
 
 class _Parser(argparse.ArgumentParser):
@@ -1425,6 +1450,14 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--histograms", action="store_true", help="also the Monte-Carlo histograms")
     s.add_argument("--title", default="")
     s.set_defaults(func=cmd_plot)
+    s = sub.add_parser("report", help="write DIR/report.html, the self-contained HTML page of a sweep",
+                       description="Write DIR/report.html for the sweep whose --out folder is DIR: the sortable "
+                       "table of runs, the failing runs with their reasons, maps of the swept parameters against "
+                       "time to threshold and Delta-V, and links to each run's report.html.")
+    s.add_argument("dir", metavar="DIR", help="the --out folder of a sweep (results.csv, sweep.json)")
+    s.add_argument("--runs-dir", metavar="DIR", default=None,
+                   help="the run folders (default: the sweep's, from sweep.json)")
+    s.set_defaults(func=cmd_report)
     return p
 
 

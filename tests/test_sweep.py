@@ -150,11 +150,11 @@ def test_failing_runs_are_rows_and_rerun_skips_finished_runs(tmp_path):
     assert (out / "dv_vs_params.png").is_file()
     p = _sweep("plot", str(out / "results.csv"), "--y", "max_abs_eps_r", "--out", str(tmp_path / "replot"))
     assert p.returncode == 0 and (tmp_path / "replot" / "max_abs_eps_r_vs_params.png").is_file(), p.stderr
-    stamps = {d.name: (d / "row.json").stat().st_mtime_ns for d in runs.iterdir()}
+    stamps = {d.name: (d / "row.json").stat().st_mtime_ns for d in runs.iterdir() if d.is_dir()}
     t0 = time.perf_counter()
     p = _sweep(*argv)
     assert p.returncode == 0 and "2 runs (1 error, 1 ok; 2 already finished)" in p.stdout
-    assert {d.name: (d / "row.json").stat().st_mtime_ns for d in runs.iterdir()} == stamps
+    assert {d.name: (d / "row.json").stat().st_mtime_ns for d in runs.iterdir() if d.is_dir()} == stamps
     assert time.perf_counter() - t0 < 10
 
 
