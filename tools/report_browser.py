@@ -94,6 +94,8 @@ def main(argv=None) -> int:
     p.add_argument("--png", help="save a screenshot here")
     p.add_argument("--height", type=int, default=1800, help="window height [px] (the screenshot's)")
     p.add_argument("--scroll-to", metavar="ID", help="scroll this element to the top before the screenshot")
+    p.add_argument("--palette", action="store_true", help="store the screenshot with a 256-colour palette "
+                   "(about a third of the size; for docs/)")
     a = p.parse_args(argv)
     why = missing()
     if why:
@@ -107,6 +109,9 @@ def main(argv=None) -> int:
                 d.execute_script("document.getElementById(arguments[0]).scrollIntoView()", a.scroll_to)
                 time.sleep(0.3)
             d.save_screenshot(a.png)
+            if a.palette:
+                from PIL import Image
+                Image.open(a.png).convert("RGB").quantize(256).save(a.png, optimize=True)
     finally:
         d.quit()
     paint = dict(info["paint"])
@@ -115,8 +120,8 @@ def main(argv=None) -> int:
     print(f"first paint {paint.get('first-paint', float('nan')):.0f} ms, first contentful paint "
           f"{paint.get('first-contentful-paint', float('nan')):.0f} ms, page ready (plots in view drawn) at "
           f"{info['ready_ms']:.0f} ms, all plots drawn at {info['drawn_ms']:.0f} ms")
-    print(f"{len(info['plots'])} plots, {sum(max(x['points'] or [0]) for x in info['plots'])} points in the longest "
-          f"curve of each; plotly.js {info['plotly']}")
+    print(f"{len(info['plots'])} plots, {sum(max(x['points'] or [0]) for x in info['plots'])} points (the longest "
+          f"curve of each plot); plotly.js {info['plotly']}")
     severe = [e for e in info["console"] if e.get("level") == "SEVERE"]
     print(f"console errors: {len(severe)}" + "".join(f"\n  {e['message']}" for e in severe))
     print("requests: " + ", ".join(sorted({u.split(':', 1)[0] + ':' for u in info["requests"]})))
