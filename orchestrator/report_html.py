@@ -404,9 +404,13 @@ def _events(summary: dict) -> list[dict]:
         if _finite(w.get("time_s")) is not None:
             ev.append({"t": w["time_s"], "kind": "warning", "label": "first warning" if i == 0 else "warning",
                        "text": f"warning at t = {w['time_s']:g} s: {w.get('reason')}", "first": i == 0})
-    for t in summary.get("resumed_at_s") or []:
+    for t in [x for x in summary.get("resumed_at_s") or [] if _finite(x) is not None]:
         ev.append({"t": t, "kind": "resumed", "label": "resumed", "text": f"resumed from a checkpoint at t = {t:g} s"})
     return ev
+
+
+def _g(v) -> str:
+    return f"{v:g}" if isinstance(v, (int, float)) else str(v)
 
 
 def _summary_rows(s: dict) -> list:
@@ -422,13 +426,13 @@ def _summary_rows(s: dict) -> list:
         ["ΔV, |F_mc1 + F_mc2|", dv("delta_v_combined_m_s")],
         ["final target |ω|", None if s.get("omega_target_final_deg_s") is None else f"{s['omega_target_final_deg_s']:.6g} deg/s"],
         ["final distance", None if s.get("distance_final_m") is None else f"{s['distance_final_m']:.6g} m"],
-        ["simulated time", None if s.get("sim_time_s") is None else f"{s['sim_time_s']:g} s of {s.get('stop_time_s'):g} s"],
+        ["simulated time", None if s.get("sim_time_s") is None else f"{_g(s['sim_time_s'])} s of {_g(s.get('stop_time_s'))} s"],
         ["steps", s.get("steps")],
         ["wall time", None if s.get("wall_time_s") is None else f"{s['wall_time_s']:.2f} s"],
         ["real-time factor", None if s.get("real_time_factor") is None else
             (f"{s['real_time_factor']:,.0f}" if s["real_time_factor"] >= 100 else f"{s['real_time_factor']:.3g}")],
         ["time per step", None if s.get("us_per_step") is None else f"{s['us_per_step']:.1f} µs"],
-        ["algorithm, step", f"{s.get('algorithm')}, {s.get('step_s'):g} s"],
+        ["algorithm, step", f"{s.get('algorithm')}, {_g(s.get('step_s'))} s"],
         ["worker processes", ", ".join(s.get("worker_processes") or []) or "none"],
     ]
     case_keys = {"time to threshold": "time_to_threshold_s", "final target |ω|": "omega_target_final_deg_s",
@@ -526,7 +530,7 @@ def write_run_report(out_dir: Path, summary: dict, structure=None, conditions=()
              ["status", f.get("status")], ["message", f.get("message")]]) + "</div>")
     parts.append("<h2>Summary</h2>" + _table(_summary_rows(s)))
     w = s.get("warnings") or []
-    parts.append("<h2>Warnings</h2>" + (_table([[f"{x.get('time_s'):g} s", x.get("reason"), x.get("expr")] for x in w],
+    parts.append("<h2>Warnings</h2>" + (_table([[f"{_g(x.get('time_s'))} s", x.get("reason"), x.get("expr")] for x in w],
                                               ["time", "reason", "condition"], "list") if w else "<p>none</p>"))
     parts.append("<h2>Time histories</h2>")
     if figures:
