@@ -160,11 +160,9 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     from orchestrator.ssp import load
     structure = load(REPO / "ssp" / f"{case}.ssp")
     h = structure.step_size
-    # serial masters (parallel=False): the breakdown wraps and stubs the FMI calls of every FMU
-    # in this process; bench/monolithic_bench.py and full_case.py measure the parallel master
     # the instrumented and stubbed masters wrap or replace the per-step FMI calls in Python, so they
     # run the master's Python loop (compiled_step=False); co-sim is the master as run.py builds it
-    masters = {k: Master(structure, step_size=h, record=[], parallel=False, compiled_step="auto" if k == "cosim" else False)
+    masters = {k: Master(structure, step_size=h, record=[], compiled_step="auto" if k == "cosim" else False)
                for k in ("cosim", "cosim_py", "instr", "stub")}
     for m in masters.values():
         m.initialize()
@@ -340,7 +338,7 @@ def profile_child(case: str, steps: int) -> dict:
     from orchestrator.master import Master
     from orchestrator.ssp import load
     structure = load(REPO / "ssp" / f"{case}.ssp")
-    m = Master(structure, step_size=structure.step_size, record=[], parallel=False)
+    m = Master(structure, step_size=structure.step_size, record=[])
     m.initialize()
     for _ in range(20):
         m.do_step()
@@ -442,7 +440,7 @@ def cprofile(case: str, steps: int) -> str:
     from orchestrator.master import Master
     from orchestrator.ssp import load
     structure = load(REPO / "ssp" / f"{case}.ssp")
-    m = Master(structure, step_size=structure.step_size, record=[], parallel=False)
+    m = Master(structure, step_size=structure.step_size, record=[])
     m.initialize()
     prof = cProfile.Profile()
     prof.enable()

@@ -16,9 +16,11 @@ monolithic loop; see its docstring) in a child process of its own:
   there first: ``tools/build_fmus.py --out fmus --no-cross-check; tools/pack_ssp.py ssp/<case>``).
 
 The paths alternate round by round (``--rounds``, ``--steps`` macro steps each); each figure is
-the best round.  Then ``bench/monolithic_bench.py``'s contenders for the compiled and the Python
-path: the serial master with the case's stop conditions against the parallel worker mode
-(``orchestrator/remote.py``, the target in a worker process), whether it still pays.
+the best round.
+
+The parallel worker mode (``orchestrator/remote.py``, the target stepped in a worker process)
+was measured here until 2026-12-20: with the compiled physics it no longer paid on two CPUs and
+was removed (bench/performance_notes.md has the last figures).
 
 Targets of issue 17: physics of the three FMUs per macro step (compiled) <= 6 us; macro step of
 ``ariane4`` single process <= 20 us and <= 3x the compiled monolithic loop; the Python fall-back
@@ -74,25 +76,11 @@ def measure(case: str, steps: int, rounds: int, baseline: Path, paths=PATHS) -> 
     return best
 
 
-def measure_parallel(case: str, steps: int, rounds: int, baseline: Path, paths=("compiled", "python")) -> dict:
-    best: dict = {}
-    for _ in range(rounds):
-        for path in paths:
-            r = child(HERE / "monolithic_bench.py", REPO, _env(path, baseline), case, steps, 1)
-            us = r["us"]
-            if path not in best:
-                best[path] = dict(r, us=dict(us))
-            else:
-                for k, v in us.items():
-                    best[path]["us"][k] = min(best[path]["us"][k], v)
-    return best
-
-
 def _verdict(ok: bool) -> str:
     return "met" if ok else "**not met**"
 
 
-def format_results(case: str, best: dict, par: dict, steps: int, rounds: int) -> str:
+def format_results(case: str, best: dict, steps: int, rounds: int) -> str:
     L = [f"`{case}`, us per macro step; {steps} steps per round, best of {rounds} rounds alternating the paths "
          f"(CPython {platform.python_version()}, load average {os.getloadavg()[0]:.2f} at the end).", "",
          "| path | physics (3 FMUs) | controller / target / chaser | monolithic loop | co-sim serial | "
@@ -127,13 +115,8 @@ def format_results(case: str, best: dict, par: dict, steps: int, rounds: int) ->
                  f"({p['total']:.1f} / {t['total']:.1f} us; target <= {TARGET_FALLBACK:g}x): "
                  f"{_verdict(p['total'] / t['total'] <= TARGET_FALLBACK)}; physics alone {p['core'] / t['core']:.2f}x "
                  f"({p['core']:.1f} / {t['core']:.1f} us).")
-    if par:
-        L += ["", "Parallel worker mode (`bench/monolithic_bench.py` contenders; with the case's stop conditions):", "",
-              "| path | serial + conditions | parallel + conditions (in a worker) | parallel / serial |", "|---|---|---|---|"]
-        for path, r in par.items():
-            u = r["us"]
-            L.append(f"| {path} | {u['cosim_conditions']:.1f} | {u['parallel_conditions']:.1f} "
-                     f"({', '.join(r['workers']) or 'none'}) | {u['parallel_conditions'] / u['cosim_conditions']:.2f} |")
+    L += ["", "(The parallel worker mode is no longer measured: removed on 2026-12-20, it no longer paid "
+          "with the compiled physics; bench/performance_notes.md.)"]
     return "\n".join(L)
 
 
@@ -143,15 +126,13 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=400)
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--baseline", type=Path, default=Path("/work/baseline"))
-    p.add_argument("--no-parallel", action="store_true", help="skip the parallel worker mode")
     p.add_argument("--quick", action="store_true", help="smoke run: 100 steps, 1 round")
     args = p.parse_args(argv)
     if args.quick:
         args.steps, args.rounds = 100, 1
     paths = PATHS if (args.baseline / "ssp" / f"{args.case}.ssp").is_file() else PATHS[:2]
     best = measure(args.case, args.steps, args.rounds, args.baseline, paths)
-    par = {} if args.no_parallel else measure_parallel(args.case, args.steps * 2, args.rounds, args.baseline)
-    print(format_results(args.case, best, par, args.steps, args.rounds))
+    print(format_results(args.case, best, args.steps, args.rounds))
     if "today" not in paths:
         print(f"\n(no {args.baseline}/ssp/{args.case}.ssp: today's path not measured)")
     return 0

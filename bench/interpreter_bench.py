@@ -3,8 +3,8 @@
 
     python bench/interpreter_bench.py [--steps N] [--repeats K] [--python PATH ...]
 
-The FMUs run their physics in the interpreter of the process that hosts them (the master or its
-worker, docs/master.md), so the build of CPython the venv is made from sets the speed of a run.
+The FMUs run their physics in the interpreter of the process that hosts them (the master,
+docs/master.md), so the build of CPython the venv is made from sets the speed of a run.
 Two builds of 3.11 are usually on these machines:
 
 - Debian's ``/usr/bin/python3.11``: a statically linked interpreter, built with profile-guided
@@ -14,10 +14,9 @@ Two builds of 3.11 are usually on these machines:
   LTO): every call into the interpreter goes through libpython3.11.so's PLT.
 
 Each interpreter runs, in a child process of its own and with only ``src/`` on its path (the
-physics is pure Python and the standard library), the two steps on the critical path of the
-parallel master: the target's ``TargetModel.step`` (an RK4 step with four exact-loop coil
-fields, eddy torque and force, gravity gradient; Ariane-5 parameters, coil 10 m away) and the
-chaser's ``ChaserModel.step``, best of ``--repeats`` stretches of ``--steps`` steps, the
+physics is pure Python and the standard library), the two heaviest steps of a macro step: the
+target's ``TargetModel.step`` (an RK4 step with four exact-loop coil fields, eddy torque and
+force, gravity gradient; Ariane-5 parameters, coil 10 m away) and the chaser's ``ChaserModel.step``, best of ``--repeats`` stretches of ``--steps`` steps, the
 children alternated.  It prints microseconds per step and the ratio to the first interpreter
 (the baseline, default ``sys.executable``), and checks that every interpreter ends on the same
 state bit for bit.

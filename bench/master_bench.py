@@ -27,27 +27,23 @@ from orchestrator.master import Master, lean_gc  # noqa: E402
 from orchestrator.ssp import load  # noqa: E402
 
 
-def ours(ssp: str, steps: int, algorithm: str = "gauss-seidel", parallel=False) -> tuple[float, list[str]]:
-    """Best us per step of three stretches, and the components stepped in a worker process
-    (``parallel="auto"``: as run.py by default, ``post_ahead`` after each step but the last)."""
-    m = Master(load(ssp), step_size=1.0, algorithm=algorithm, record=[], parallel=parallel,
+def ours(ssp: str, steps: int, algorithm: str = "gauss-seidel") -> float:
+    """Best us per step of three stretches."""
+    m = Master(load(ssp), step_size=1.0, algorithm=algorithm, record=[],
                watch=["target.omega_norm_deg_s", "controller.eps_r", "controller.pointing_angle_deg"])
     m.initialize()
     for _ in range(50):
         m.do_step()
     best = float("inf")
-    step, ahead = m.do_step, m.post_ahead
+    step = m.do_step
     with lean_gc():                    # as orchestrator/run.py steps
         for _ in range(3):
             t0 = time.perf_counter()
-            for _ in range(steps - 1):
+            for _ in range(steps):
                 step()
-                ahead()
-            step()
             best = min(best, (time.perf_counter() - t0) / steps)
-    workers = list(m.remote)
     m.terminate()
-    return best * 1e6, workers
+    return best * 1e6
 
 
 def fmpy_ssp(ssp: str, steps: int) -> float:
@@ -63,18 +59,15 @@ def main(argv=None) -> int:
     p.add_argument("ssp", nargs="?", default=str(REPO / "ssp" / "ariane4.ssp"))
     p.add_argument("--steps", type=int, default=3000)
     args = p.parse_args(argv)
-    gs, _ = ours(args.ssp, args.steps)
-    par, workers = ours(args.ssp, args.steps, parallel="auto")
-    jac, _ = ours(args.ssp, args.steps, "jacobi")
+    gs = ours(args.ssp, args.steps)
+    jac = ours(args.ssp, args.steps, "jacobi")
     print(f"{'master':56s} {'us/step':>9s} {'RTF at 1 s':>11s}")
     print(f"{'ours, Gauss-Seidel (no recording)':56s} {gs:9.1f} {1e6 / gs:11.0f}")
-    label = f"ours, Gauss-Seidel, parallel (worker: {', '.join(workers) or 'none'})"
-    print(f"{label:56s} {par:9.1f} {1e6 / par:11.0f}")
     print(f"{'ours, Jacobi (no recording)':56s} {jac:9.1f} {1e6 / jac:11.0f}")
     try:
         fp = fmpy_ssp(args.ssp, args.steps)
         print(f"{'fmpy.ssp.simulate_ssp (Jacobi, records all)':56s} {fp:9.1f} {1e6 / fp:11.0f}")
-        print(f"ratio fmpy.ssp / ours (Gauss-Seidel): {fp / gs:.2f}; parallel: {fp / par:.2f}")
+        print(f"ratio fmpy.ssp / ours (Gauss-Seidel): {fp / gs:.2f}")
     except Exception as exc:  # report, do not hide
         print(f"fmpy.ssp.simulate_ssp failed: {type(exc).__name__}: {exc}")
     return 0

@@ -116,8 +116,7 @@ def recording_cost(case: str, steps: int, repeats: int, work: Path) -> list[dict
         argv = [str(REPO / "ssp" / f"{case}.ssp"), "--no-case-conditions", "--stop-time", repr(stop), "--quiet",
                 "--no-plots", "--output-interval", repr(iv)]
         plan = run_py.prepare(run_py.parse_args(argv))
-        master = Master(plan.structure, step_size=plan.step, start_time=plan.structure.start_time, watch=[],
-                        parallel=False)
+        master = Master(plan.structure, step_size=plan.step, start_time=plan.structure.start_time, watch=[])
         master.initialize(stop_time=plan.stop)
         rec = CsvRecorder(work / f"rec_{i}.csv", master.record)
         rec.write(master.time, master.values())

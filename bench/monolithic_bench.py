@@ -17,14 +17,11 @@ round's figure is its median batch, the result the best of ``--repeats`` rounds)
   physics core: co-sim <= 3x monolithic; issue 9's 1.5x was for the Python physics);
 * ``co-sim + conditions``: the same with the case's stop and warning conditions evaluated
   after every step as ``run.py`` does (``conditions.FirstTrue`` on the master's buffers; still
-  nothing recorded: ``bench/memory_bench.py`` measures recording).
-* ``parallel + conditions``: as ``run.py`` runs by default on a machine with two CPUs: the
-  components of one level in worker processes (``Master(parallel="auto")``, orchestrator/remote.py;
-  in Ariane-4 the target steps beside the controller), the conditions evaluated, then
-  ``post_ahead`` (not after the last step of a batch, so that no step of it runs in another
-  contender's time).  Where nothing runs in a worker (envisat, or one CPU) it is the serial master.
+  nothing recorded: ``bench/memory_bench.py`` measures recording): the master as ``run.py``
+  runs it.
 
-The three co-simulation contenders all reproduce the monolithic trajectory bit for bit.
+Both co-simulation contenders reproduce the monolithic trajectory bit for bit.  (The parallel
+worker mode measured here before was removed on 2026-12-20: bench/performance_notes.md.)
 
 Also printed: the wall time these figures project for the full Ariane-4 case (1.634e6 steps to
 3 deg/s; issue 17 target: <= 45 s, i.e. <= 27.5 us per step).  Markdown on stdout.
@@ -74,17 +71,14 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     structure = load(REPO / "ssp" / f"{case}.ssp")
     h = structure.step_size
     names, stops, warns, n_conditions = _conditions(case)
-    bare = Master(structure, step_size=h, record=[], parallel=False)
-    cond = Master(structure, step_size=h, record=[], watch=names, parallel=False)
-    par = Master(structure, step_size=h, record=[], watch=names, parallel="auto")
-    for m in (bare, cond, par):
+    bare = Master(structure, step_size=h, record=[])
+    cond = Master(structure, step_size=h, record=[], watch=names)
+    for m in (bare, cond):
         m.initialize()
     from orchestrator.monolithic import Monolithic   # after the FMUs: the core they ship, as in run.py
     mono = Monolithic(structure)
     sources = {n: cond.value_source(n) for n in names}
     first_stop, first_warning = FirstTrue(stops, sources), FirstTrue(warns, sources)
-    par_sources = {n: par.value_source(n) for n in names}
-    par_stop, par_warning = FirstTrue(stops, par_sources), FirstTrue(warns, par_sources)
     hits = collections.Counter()
 
     def run_mono(out):
@@ -112,23 +106,10 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
                 hits["stop"] += 1
         out["cosim_conditions"].append(clock() - t0)
 
-    def run_par(out):
-        step, ahead = par.do_step, par.post_ahead
-        t0 = clock()
-        for i in range(BATCH):
-            step()
-            if par_warning() >= 0:
-                hits["warning (parallel)"] += 1
-            if par_stop() >= 0:
-                hits["stop (parallel)"] += 1
-            if i < BATCH - 1:
-                ahead()
-        out["parallel_conditions"].append(clock() - t0)
-
     for _ in range(2):                                 # warm-up
-        for f in (run_mono, run_bare, run_cond, run_par):
+        for f in (run_mono, run_bare, run_cond):
             f(collections.defaultdict(list))
-    contenders = [run_mono, run_bare, run_cond, run_par]
+    contenders = [run_mono, run_bare, run_cond]
     per_round = collections.defaultdict(list)
     n_batches = max(1, steps // BATCH)
     for _ in range(repeats):
@@ -144,26 +125,22 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     if mono.chaser is not None:
         check += ["chaser.r_CN_N.x", "chaser.omega_CN_C.z"]
     vals = mono.values()
-    same = all(bare.value(n) == vals[mono.record.index(n)] == cond.value(n) == par.value(n) for n in check)
-    workers = list(par.remote)
-    for m in (bare, cond, par):
+    same = all(bare.value(n) == vals[mono.record.index(n)] == cond.value(n) for n in check)
+    for m in (bare, cond):
         m.terminate()
-    return {"workers": workers, "case": case, "step_s": h, "steps": n_batches * BATCH, "repeats": repeats, "us": us,
+    return {"case": case, "step_s": h, "steps": n_batches * BATCH, "repeats": repeats, "us": us,
             "conditions": n_conditions, "condition_hits": dict(hits), "same_trajectory": same}
 
 
 def format_results(results: list[dict]) -> str:
     L = ["| case | h [s] | monolithic us/step | co-sim us/step | co-sim / monolithic | co-sim + conditions "
-         "us/step | (conditions) | ratio with conditions | parallel + conditions us/step (in a worker) | "
-         "parallel / monolithic | same trajectory |",
-         "|---|---|---|---|---|---|---|---|---|---|---|"]
+         "us/step | (conditions) | ratio with conditions | same trajectory |",
+         "|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         u = r["us"]
         L.append(f"| {r['case']} | {r['step_s']:g} | {u['monolithic']:.1f} | {u['cosim']:.1f} | "
                  f"**{u['cosim'] / u['monolithic']:.2f}** | {u['cosim_conditions']:.1f} | {r['conditions']} | "
-                 f"{u['cosim_conditions'] / u['monolithic']:.2f} | {u['parallel_conditions']:.1f} "
-                 f"({', '.join(r['workers']) or 'none'}) | {u['parallel_conditions'] / u['monolithic']:.2f} | "
-                 f"{'bit for bit' if r['same_trajectory'] else 'NO'} |")
+                 f"{u['cosim_conditions'] / u['monolithic']:.2f} | {'bit for bit' if r['same_trajectory'] else 'NO'} |")
     L += ["", f"Target (issue 17): co-sim / monolithic <= {TARGET_RATIO}: "
           + ", ".join(f"{r['case']} {'met' if r['us']['cosim'] / r['us']['monolithic'] <= TARGET_RATIO else 'not met'}"
                       for r in results) + "."]
@@ -173,7 +150,7 @@ def format_results(results: list[dict]) -> str:
         proj = lambda x: f"{x * ARIANE4_STEPS * 1e-6:.0f} s ({x * ARIANE4_STEPS * 1e-6 / 60:.1f} min)"  # noqa: E731
         L += ["", f"Projected full Ariane-4 case ({ARIANE4_STEPS:.4g} steps to 3 deg/s, without recording): "
               f"monolithic {proj(u['monolithic'])}, co-sim {proj(u['cosim'])}, co-sim + conditions "
-              f"{proj(u['cosim_conditions'])}, parallel + conditions {proj(u['parallel_conditions'])}; the target <= {TARGET_S:.0f} s needs <= {TARGET_US:.1f} us/step "
+              f"{proj(u['cosim_conditions'])}; the target <= {TARGET_S:.0f} s needs <= {TARGET_US:.1f} us/step "
               f"(the monolithic loop alone is at {u['monolithic'] / TARGET_US:.2f}x of it)."]
     for r in results:
         L.append(f"- {r['case']}: {r['steps']} steps per round, best of {r['repeats']}; condition hits over "

@@ -17,13 +17,12 @@ once (:meth:`_Slave.bind_step_calls`; fmpy's prototypes convert every argument o
 Every FMI status other than OK/warning stops the run with an :class:`FMUError` naming the FMU,
 the function, the time and the status.
 
-**Compiled step.**  A serial Gauss-Seidel master (no component in a worker process) runs each
-macro step by one call of ``gs_step`` in ``orchestrator/_gs_step.so`` (``orchestrator/csrc/gs_step.c``,
-built by ``make ccore``): the same gathers, conversions, FMI calls and NaN/inf checks in the same
-order on the same buffers as the Python loop of :meth:`Master.do_step`, so the same bits, without
-the Python around the nine FMI calls of a step.  The Python loop runs the parallel and Jacobi
-masters, and every master when the library is not built (``Master(compiled_step=False)`` asks
-for it).
+**Compiled step.**  A Gauss-Seidel master runs each macro step by one call of ``gs_step`` in
+``orchestrator/_gs_step.so`` (``orchestrator/csrc/gs_step.c``, built by ``make ccore``): the same
+gathers, conversions, FMI calls and NaN/inf checks in the same order on the same buffers as the
+Python loop of :meth:`Master.do_step`, so the same bits, without the Python around the nine FMI
+calls of a step.  The Python loop runs the Jacobi master, and
+every master when the library is not built (``Master(compiled_step=False)`` asks for it).
 """
 from __future__ import annotations
 
@@ -40,7 +39,6 @@ from pathlib import Path
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
-from .remote import FUNCTIONS, RemoteError
 from .ssp import SystemStructure
 
 STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
@@ -164,25 +162,15 @@ class _Slave:
         self.log_messages: list[str] = []
         self.last_problem: tuple[int, str] | None = None   # (macro step, text) of the last warning/error log
         self._log = log
-        self.work_dir = work_dir
-        self.unzip = unzip
         self._comp = None
-        self._open(unzip)
-        self.in_vr = self.in_buf = self.out_vr = self.out_buf = None
-        self.n_in = self.n_out = 0
-        self.n_in_step = self.n_out_step = 0   # the leading entries transferred at every step
-
-    remote = False          # stepped in this process (RemoteSlave: in a worker process)
-
-    def _open(self, unzip: str) -> None:
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
                              instanceName=self.name)
         f = self.fmu._functions
         self._get, self._set, self._do = f["fmi2GetReal"], f["fmi2SetReal"], f["fmi2DoStep"]
-
-    def close(self) -> None:
-        """Release what the instance holds beyond the FMU (RemoteSlave: its worker process)."""
+        self.in_vr = self.in_buf = self.out_vr = self.out_buf = None
+        self.n_in = self.n_out = 0
+        self.n_in_step = self.n_out_step = 0   # the leading entries transferred at every step
 
     def bind_step_calls(self) -> None:
         """After ``fmi2Instantiate``: ``_get``, ``_set``, ``_do`` become prototypes without
@@ -233,57 +221,6 @@ class _Slave:
         return 0
 
 
-class RemoteSlave(_Slave):
-    """One FMU instance in a worker process (orchestrator/remote.py): ``fmu`` forwards fmpy's
-    FMU2Slave methods, the transfer buffers are shared memory, and ``_get``/``_set``/``_do``
-    are commands on them with the signature of the bare C calls, so that everything the master
-    does with a local instance works unchanged.  :meth:`Master.do_step` uses the split
-    ``fmu.post_step``/``fmu.wait`` to step a local component in between."""
-
-    remote = True
-
-    def _open(self, unzip: str) -> None:
-        from .remote import RemoteFMU
-        self.fmu = RemoteFMU(self.name, self.work_dir)
-        self.fmu.call("_open", self.md.guid, unzip, self.md.coSimulation.modelIdentifier, self.name)
-
-    def close(self) -> None:
-        self.fmu.close()
-
-    def bind_step_calls(self) -> None:
-        self._comp = None
-        self._get, self._set, self._do = self._remote_get, self._remote_set, self._remote_do
-
-    def set_io(self, inputs, outputs, recorded, n_in_step=None, n_out_step=None) -> None:
-        """The input and record buffers are the shared ones; the outputs land in the shared
-        ``shm_out`` and are copied into ``out_buf``, a list of the master's own, when collected:
-        what stop conditions and recording read never changes while a step of the worker
-        (:meth:`Master.post_ahead`) is on its way."""
-        super().set_io(inputs, outputs, recorded, n_in_step, n_out_step)
-        shared = self.fmu.attach(self.n_in, self.n_out, self.n_rec, self.in_vr, self.out_vr, self.rec_vr,
-                                 self.n_in_step, self.n_out_step)
-        self.in_buf, self.shm_out, self.rec_buf = shared.in_buf, shared.out_buf, shared.rec_buf
-        self.out_buf = [0.0] * self.n_out
-
-    def _remote_set(self, comp, vr, n, buf) -> int:
-        from .remote import SET
-        assert vr is self.in_vr and buf is self.in_buf, "a remote instance transfers its own buffers only"
-        return self.fmu.command(SET, n.value)
-
-    def _remote_get(self, comp, vr, n, buf) -> int:
-        from .remote import GET_OUT, GET_REC
-        rec = vr is self.rec_vr
-        assert buf is (self.rec_buf if rec else self.out_buf), "a remote instance transfers its own buffers only"
-        status = self.fmu.command(GET_REC if rec else GET_OUT, n.value)
-        if not rec:
-            self.out_buf[:n.value] = self.shm_out[:n.value]
-        return status
-
-    def _remote_do(self, comp, t, h, no_prior) -> int:
-        from .remote import DO
-        return self.fmu.command(DO, 0, t.value, h.value)
-
-
 @dataclass
 class Route:
     """Where one input value comes from: ``dst_buf[dst_i] = factor * src_buf[src_i] + offset``."""
@@ -304,7 +241,6 @@ class Master:
     record: list[str] | None = None          # "component.variable" to record; None = all outputs
     watch: list[str] = field(default_factory=list)  # read every step (stop conditions)
     check_finite: bool = True
-    parallel: bool | str = "auto"            # independent components in worker processes (_choose_remote)
     compiled_step: bool | str = "auto"       # serial Gauss-Seidel step in C (module docstring)
     order: list[str] = field(default_factory=list)
     time: float = 0.0
@@ -315,15 +251,11 @@ class Master:
             raise ValueError(f"step size must be > 0 s, got {self.step_size}")
         if self.algorithm not in ("gauss-seidel", "jacobi"):
             raise ValueError(f"algorithm must be 'gauss-seidel' or 'jacobi', got '{self.algorithm}'")
-        if self.parallel not in ("auto", True, False):
-            raise ValueError(f"parallel must be 'auto', True or False, got {self.parallel!r}")
         if self.compiled_step not in ("auto", True, False):
             raise ValueError(f"compiled_step must be 'auto', True or False, got {self.compiled_step!r}")
         self._work = Path(tempfile.mkdtemp(prefix="eddybrake-run-"))
         self.slaves: dict[str, _Slave] = {}
         self.messages: list[str] = []
-        self.remote: list[str] = []
-        self._ahead, self._ahead_plan = False, ()
         self._cstep = None
 
     # --- set-up --------------------------------------------------------------------------------
@@ -343,55 +275,16 @@ class Master:
             sl.last_problem = (self.steps, text)
         self.messages.append(line)
 
-    def levels(self) -> list[list[str]]:
-        """The Gauss-Seidel order (:attr:`order`) cut into levels: a component is one level
-        after the latest component before it in the order that feeds it, so the components of one
-        level read only values at ``t`` and outputs of earlier levels at ``t + h``, and can step at
-        the same time without changing a bit of the result."""
-        pos = {n: i for i, n in enumerate(self.order)}
-        level: dict[str, int] = {}
-        for n in self.order:
-            feeds = [c.start_element for c in self.structure.connections
-                     if c.end_element == n and c.start_element != n and pos[c.start_element] < pos[n]]
-            level[n] = 1 + max((level[m] for m in feeds), default=-1)
-        out: list[list[str]] = [[] for _ in range(1 + max(level.values(), default=-1))]
-        for n in self.order:
-            out[level[n]].append(n)
-        return out
-
-    def _choose_remote(self) -> list[str]:
-        """The components stepped in worker processes: in every level of :meth:`levels` all
-        but the first, up to one fewer than the CPUs this process may use.  ``parallel="auto"``
-        does so only where it is safe and can help (:func:`orchestrator.remote.supported`:
-        x86-64, two CPUs or more) and with Gauss-Seidel; ``True`` also on one CPU (tests)."""
-        from .remote import supported, usable_cpus
-        if self.parallel is False or self.algorithm != "gauss-seidel":
-            return []
-        if not supported(need_cpus=self.parallel == "auto"):
-            if self.parallel == "auto":
-                return []
-            raise ValueError("parallel stepping needs an x86-64 machine with a POSIX system (its shared-memory "
-                             "protocol relies on total store order); run with parallel off")
-        budget = max(usable_cpus() - 1, 1)
-        remote = [n for lvl in self.levels() for n in lvl[1:]]
-        return remote[:budget]
-
     def instantiate(self) -> None:
         from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                                fmi2CallbackFunctions, fmi2StepFinishedTYPE)
         from fmpy import calloc, free
         s = self.structure
         self.order = self._step_order()
-        self.remote = self._choose_remote()
         for name, comp in s.components.items():
-            try:
-                slave = (RemoteSlave if name in self.remote else _Slave)(name, comp.fmu_path, self._work, None)
-            except RemoteError as exc:
-                raise FMUError(name, "fmi2Instantiate", self.start_time, 3, str(exc)) from None
+            slave = _Slave(name, comp.fmu_path, self._work, None)
             slave.step_of_log = lambda: self.steps
             self.slaves[name] = slave
-            if slave.remote:
-                slave.fmu.on_log = lambda status, text, name=name: self._on_log(name, status, text)
             cb = fmi2CallbackFunctions()
             cb.logger = self._logger(name)
             cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
@@ -499,28 +392,12 @@ class Master:
         self._gs_plan = [(name, sl, sl.index, sl.gather_step, sl.conversions_step, sl.n_in_step,
                           sl.in_buf, sl.in_vr, sl.c_in_step, sl.n_out_step, sl.out_vr, sl.c_out_step,
                           sl.out_buf) for name, sl in ((n, self.slaves[n]) for n in self.order)]
-        # the same cut into levels (remote components to post, local ones, remote ones to
-        # collect): do_step posts the remote ones, steps the local ones, then collects the remote
-        # ones.  Serial: one level, all local.  After post_ahead the first level's remote
-        # components are already on their way (_gs_levels_ahead).
-        self._ahead = False
-        if self.remote:
-            entry = {e[0]: e for e in self._gs_plan}
-            self._gs_levels = []
-            for lvl in self.levels():
-                remotes = tuple(entry[n] for n in lvl if self.slaves[n].remote)
-                self._gs_levels.append((remotes, tuple(entry[n] for n in lvl if not self.slaves[n].remote), remotes))
-            self._ahead_plan = self._gs_levels[0][0]
-            self._gs_levels_ahead = [((),) + self._gs_levels[0][1:]] + self._gs_levels[1:]
-        else:
-            self._gs_levels = self._gs_levels_ahead = [((), tuple(self._gs_plan), ())]
-            self._ahead_plan = ()
         self._cstep = self._compiled_step()
 
     def _compiled_step(self):
         """The arguments of ``gs_step`` for this master (module docstring), or None: the Python
-        loop steps (parallel or Jacobi master, ``compiled_step=False``, library not built)."""
-        if self.compiled_step is False or self.algorithm != "gauss-seidel" or self.remote:
+        loop steps (Jacobi master, ``compiled_step=False``, library not built)."""
+        if self.compiled_step is False or self.algorithm != "gauss-seidel":
             return None
         function = gs_step_function()
         if function is None:
@@ -668,58 +545,32 @@ class Master:
         elif self.algorithm == "gauss-seidel":
             # _write, fmi2DoStep, _read per slave, written out (hot path: ~2 us less per step)
             lists, check_finite = self._out_lists, self.check_finite
-            if self._ahead:
-                self._ahead = False
-                levels = self._gs_levels_ahead
-            else:
-                levels = self._gs_levels
-            for post, local, remotes in levels:
-                if post:
-                    self._post(post, t, h)
-                for (name, sl, index, gather, conversions, n_in, in_buf, in_vr, c_in, n_out, out_vr,
-                     c_out, out_buf) in local:
-                    comp = sl._comp
-                    if n_in:
-                        values = gather(lists)
-                        for di, k, o in conversions:
-                            values[di] = k * values[di] + o
-                        in_buf[:n_in] = values
-                        status = sl._set(comp, in_vr, c_in, in_buf)
-                        if status > 1:
-                            raise FMUError(name, "fmi2SetReal", t, status, sl.detail())
-                    status = sl._do(comp, ct, ch, true)
+            for (name, sl, index, gather, conversions, n_in, in_buf, in_vr, c_in, n_out, out_vr,
+                 c_out, out_buf) in self._gs_plan:
+                comp = sl._comp
+                if n_in:
+                    values = gather(lists)
+                    for di, k, o in conversions:
+                        values[di] = k * values[di] + o
+                    in_buf[:n_in] = values
+                    status = sl._set(comp, in_vr, c_in, in_buf)
                     if status > 1:
-                        raise FMUError(name, "fmi2DoStep", t, status, sl.detail())
-                    if n_out:                        # outputs read here belong to t + h
-                        status = sl._get(comp, out_vr, c_out, out_buf)
-                        if status > 1:
-                            raise FMUError(name, "fmi2GetReal", t1, status, sl.detail())
-                        values = out_buf[:]
-                        if check_finite:
-                            total = sum(values)      # NaN or inf anywhere: a non-finite sum
-                            if total - total != 0.0:
-                                for i, v in enumerate(values):
-                                    if not math.isfinite(v):
-                                        raise NonFiniteOutput(name, sl.outputs[i], t1, v)
-                        lists[index] = values
-                for (name, sl, index, gather, conversions, n_in, in_buf, in_vr, c_in, n_out, out_vr,
-                     c_out, out_buf) in remotes:
-                    try:
-                        status, failed = sl.fmu.wait()
-                    except RemoteError as exc:
-                        raise FMUError(name, "fmi2DoStep", t, 4, str(exc)) from None
+                        raise FMUError(name, "fmi2SetReal", t, status, sl.detail())
+                status = sl._do(comp, ct, ch, true)
+                if status > 1:
+                    raise FMUError(name, "fmi2DoStep", t, status, sl.detail())
+                if n_out:                        # outputs read here belong to t + h
+                    status = sl._get(comp, out_vr, c_out, out_buf)
                     if status > 1:
-                        raise FMUError(name, FUNCTIONS[failed], t1 if failed == 3 else t, status, sl.detail())
-                    if n_out:
-                        values = sl.shm_out[:n_out]
-                        if check_finite:
-                            total = sum(values)
-                            if total - total != 0.0:
-                                for i, v in enumerate(values):
-                                    if not math.isfinite(v):
-                                        raise NonFiniteOutput(name, sl.outputs[i], t1, v)
-                        out_buf[:n_out] = values         # the master's copy (RemoteSlave.set_io)
-                        lists[index] = values
+                        raise FMUError(name, "fmi2GetReal", t1, status, sl.detail())
+                    values = out_buf[:]
+                    if check_finite:
+                        total = sum(values)      # NaN or inf anywhere: a non-finite sum
+                        if total - total != 0.0:
+                            for i, v in enumerate(values):
+                                if not math.isfinite(v):
+                                    raise NonFiniteOutput(name, sl.outputs[i], t1, v)
+                    lists[index] = values
         else:
             for name in self.order:
                 self._write(name, "fmi2SetReal")
@@ -731,46 +582,9 @@ class Master:
         self.steps += 1
         self.time = t1
 
-    def post_ahead(self) -> bool:
-        """Start the next macro step of the remote components of the first level now (they read
-        only values at :attr:`time`, all known once :meth:`do_step` has returned), so that they
-        run while the caller evaluates stop conditions and records, and :meth:`do_step` only
-        collects them.  Same inputs, same results.  Call it only when the next call on this
-        master is :meth:`do_step` or :meth:`terminate` (the run goes on: no stop condition
-        holds, nothing is to be recorded or saved at this time).  False: nothing to start."""
-        if self._ahead or not self._ahead_plan:
-            return False
-        self._post(self._ahead_plan, self.time, self.step_size)
-        self._ahead = True
-        return True
-
-    def _post(self, entries, t: float, h: float) -> None:
-        """Start the step from ``t`` of the remote components of ``entries`` (_gs_plan tuples):
-        their per-step inputs into the shared input buffer, then the command; the worker sets,
-        steps and gets."""
-        lists = self._out_lists
-        for (name, sl, index, gather, conversions, n_in, in_buf, *_) in entries:
-            if n_in:
-                values = gather(lists)
-                for di, k, o in conversions:
-                    values[di] = k * values[di] + o
-                in_buf[:n_in] = values
-            sl.fmu.post_step(t, h)
-
-    @property
-    def ahead(self) -> bool:
-        """True between :meth:`post_ahead` and the next :meth:`do_step`."""
-        return self._ahead
-
-    def _not_ahead(self, what: str) -> None:
-        if self._ahead:
-            raise RuntimeError(f"Master.{what} between post_ahead and do_step: the remote components are "
-                               "stepping to the next time")
-
     def values(self) -> list[float]:
         """Current values of the recorded variables, in the order of :attr:`record` (reads the
         record-only outputs now; the connected ones were read after the step)."""
-        self._not_ahead("values")
         for name, sl in self.slaves.items():
             if sl.n_rec:
                 sl.check(sl._get(sl._comp, sl.rec_vr, sl.c_rec, sl.rec_buf), "fmi2GetReal", self.time)
@@ -782,7 +596,6 @@ class Master:
         return [buf[i] for buf, i in self._record_index]
 
     def value(self, full_name: str) -> float:
-        self._not_ahead("value")
         sl_name, _, var = full_name.partition(".")
         sl = self.slaves[sl_name]
         if var in sl.outputs:
@@ -822,7 +635,6 @@ class Master:
         through JSON as their shortest round-trip ``repr``, so :meth:`set_state` restores them
         bit for bit.
         """
-        self._not_ahead("get_state")
         self._sync_output_lists()
         fmus = {}
         for name, sl in self.slaves.items():
@@ -848,7 +660,6 @@ class Master:
         in the original run; the FMU states then overwrite the dynamic part).
 
         Raises ``ValueError`` when the state belongs to another configuration."""
-        self._not_ahead("set_state")
         for key in ("step_size", "start_time", "algorithm"):
             if state.get(key) != getattr(self, key):
                 raise ValueError(f"checkpoint {key} is {state.get(key)!r}, this run has {getattr(self, key)!r}")
@@ -882,11 +693,6 @@ class Master:
 
     def terminate(self) -> None:
         for name, sl in self.slaves.items():
-            if self._ahead and sl.remote:
-                try:
-                    sl.fmu.wait()              # the step post_ahead started: let it end first
-                except Exception:
-                    pass
             try:
                 sl.fmu.terminate()
             except Exception:
@@ -895,6 +701,5 @@ class Master:
                 sl.fmu.freeInstance()
             except Exception:
                 pass
-            sl.close()
         self.slaves.clear()
         shutil.rmtree(self._work, ignore_errors=True)

@@ -433,7 +433,6 @@ def _summary_rows(s: dict) -> list:
             (f"{s['real_time_factor']:,.0f}" if s["real_time_factor"] >= 100 else f"{s['real_time_factor']:.3g}")],
         ["time per step", None if s.get("us_per_step") is None else f"{s['us_per_step']:.1f} µs"],
         ["algorithm, step", f"{s.get('algorithm')}, {_g(s.get('step_s'))} s"],
-        ["worker processes", ", ".join(s.get("worker_processes") or []) or "none"],
     ]
     case_keys = {"time to threshold": "time_to_threshold_s", "final target |ω|": "omega_target_final_deg_s",
                  "final distance": "distance_final_m", "ΔV, |F_mc1 + F_mc2|": "delta_v_combined_m_s",
@@ -441,7 +440,7 @@ def _summary_rows(s: dict) -> list:
     rows = [r for r in rows if r[0] not in case_keys or case_keys[r[0]] in s]   # those of the case's annotation
     shown = {"stop_reason", "stop_kind", "time_to_threshold_s", "delta_v_m_s", "delta_v_combined_m_s",
              "omega_target_final_deg_s", "distance_final_m", "sim_time_s", "stop_time_s", "steps", "wall_time_s",
-             "real_time_factor", "us_per_step", "algorithm", "step_s", "worker_processes", "warnings", "failure",
+             "real_time_factor", "us_per_step", "algorithm", "step_s", "warnings", "failure",
              "ssp", "system"}
     for k, v in s.items():                     # whatever else summary.json holds
         if k not in shown:

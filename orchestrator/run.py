@@ -35,7 +35,7 @@ RUN_ANNOTATION = "org.eddybrake.run"
 EB_NS = "https://eddybrake.org/SSP/RunAnnotations"
 KINDS = ("goal", "failure", "warning")
 #: options that may be given with --resume (the others come from the checkpoint)
-RESUME_OPTIONS = ("resume", "quiet", "no_plots", "no_report", "checkpoint_every", "parallel")
+RESUME_OPTIONS = ("resume", "quiet", "no_plots", "no_report", "checkpoint_every")
 MAX_STEPS = 1e15
 
 
@@ -62,10 +62,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="override a parameter of the SSP, in the FMU variable's unit, e.g. "
                         "'controller.tau_m1=25' (repeatable; highest precedence)")
     p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
-    p.add_argument("--parallel", choices=("auto", "on", "off"), default="auto",
-                   help="step components that do not feed each other within a step (Ariane-4: controller and "
-                        "target) at the same time, one in a worker process; same results bit for bit. "
-                        "auto (default): on x86-64 with 2 CPUs or more; off for sweeps that fill the CPUs")
+    p.add_argument("--parallel", help=argparse.SUPPRESS)   # removed: parse_args ignores it with a note
     p.add_argument("--output-interval", type=float, help="recording interval [s] (default: every step)")
     p.add_argument("--output-dir", default=None, help="results folder (default: results/<system name>)")
     p.add_argument("--checkpoint-every", type=float, metavar="S",
@@ -74,7 +71,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", metavar="DIR",
                    help="continue the killed or interrupted run whose results folder DIR holds a checkpoint.json; "
                         "the SSP and the options come from the checkpoint (only --quiet, --no-plots, "
-                        "--checkpoint-every and --parallel may be given)")
+                        "and --checkpoint-every may be given)")
     p.add_argument("--no-plots", action="store_true", help="do not draw the PNG plots")
     p.add_argument("--no-report", action="store_true",
                    help="do not write DIR/report.html (the self-contained HTML report, orchestrator/report_html.py)")
@@ -90,7 +87,12 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def parse_args(argv=None) -> argparse.Namespace:
-    return _parser().parse_args(argv)
+    args = _parser().parse_args(argv)
+    if args.parallel is not None:      # the worker-process mode, removed 2026-12-20 (docs/master.md)
+        print(f"note: --parallel {args.parallel} ignored: parallel stepping was removed (it no longer paid "
+              "with the compiled physics); the run steps in one process, with the same results", file=sys.stderr)
+    del args.parallel
+    return args
 
 
 def case_annotation(structure):
@@ -145,7 +147,7 @@ def main(argv=None) -> int:
 
 def _resumed_args(args: argparse.Namespace) -> tuple[argparse.Namespace, dict]:
     """The options of the run to resume (from its checkpoint) and the checkpoint."""
-    defaults = vars(_parser().parse_args([]))
+    defaults = vars(parse_args([]))
     given = [k for k, v in vars(args).items() if k not in RESUME_OPTIONS and v != defaults[k]]
     if given:
         names = ["the SSP argument" if k == "ssp" else "--" + k.replace("_", "-") for k in given]
@@ -154,8 +156,8 @@ def _resumed_args(args: argparse.Namespace) -> tuple[argparse.Namespace, dict]:
     out_dir = Path(args.resume)
     ck = checkpoint.read(out_dir)
     stored = dict(ck["args"])
-    stored.setdefault("parallel", "auto")      # checkpoints written before --parallel existed
-    stored.setdefault("no_report", False)      # ... and before report.html
+    stored.pop("parallel", None)               # checkpoints written when --parallel existed (how it stepped)
+    stored.setdefault("no_report", False)      # checkpoints written before report.html
     stored.setdefault("report_js", None)
     if set(stored) != set(defaults):
         raise CheckpointError(f"{out_dir / checkpoint.FILE}: the checkpoint's options "
@@ -168,8 +170,6 @@ def _resumed_args(args: argparse.Namespace) -> tuple[argparse.Namespace, dict]:
     new.no_report = args.no_report or stored["no_report"]
     if args.checkpoint_every is not None:
         new.checkpoint_every = args.checkpoint_every
-    if args.parallel != defaults["parallel"]:
-        new.parallel = args.parallel           # how the run steps, not what it computes
     return new, ck
 
 
@@ -294,7 +294,7 @@ def _main(argv=None) -> int:
         checkpoint.remove(out_dir)            # a new run: an old checkpoint here is no longer valid
     watch = sorted({n for c, _, _ in conditions for n in c.names} | set(summary_keys.values()))
     master = Master(structure, step_size=step, start_time=structure.start_time, algorithm=args.algorithm,
-                    watch=watch, parallel={"auto": "auto", "on": True, "off": False}[args.parallel])
+                    watch=watch)
     summary = {"ssp": str(args.ssp), "system": structure.name, "algorithm": args.algorithm,
                "step_s": step, "stop_time_s": stop, "stop_reason": None}
     stored_args = dict(vars(args), resume=None)
@@ -379,8 +379,7 @@ def _main(argv=None) -> int:
     sim = master.time - structure.start_time
     summary.update({"sim_time_s": sim, "steps": master.steps, "wall_time_s": wall,
                     "real_time_factor": sim / wall if wall > 0 else None,
-                    "us_per_step": 1e6 * wall / master.steps if master.steps else None,
-                    "worker_processes": list(getattr(master, "remote", []))})
+                    "us_per_step": 1e6 * wall / master.steps if master.steps else None})
     if resumed_at:
         summary["resumed_at_s"] = resumed_at
     if master.slaves:
@@ -501,14 +500,9 @@ def _loop(master, recorder, conditions, n_steps, every, stop, quiet, checkpoint_
                         if hit[1] == "goal":
                             result["time_to_threshold_s"] = master.time
                         break
-                # the run goes on: a component in a worker starts its next step now, while the
-                # warnings, the progress bar and the next step's first components are done here
-                # (orchestrator.master.Master.post_ahead; not before a checkpoint or an interrupt)
-                if k < n_steps and not interrupted and not (checkpoint_steps and k % checkpoint_steps == 0):
-                    master.post_ahead()
                 if pending:
                     first_warning = _warnings_now(pending, warnings, first_warning, sources, master.time, bar)
-                if interrupted and not master.ahead:
+                if interrupted:
                     if save is not None and k < n_steps:
                         save(k, warnings)      # before the extra row: a resume cuts that row off
                         result["interrupted"] = True

@@ -117,7 +117,6 @@ class RunSpec:
     def argv(self, out_dir: Path) -> list[str]:
         cmd = [sys.executable, str(Path(self.repo) / "orchestrator" / "run.py"), self.ssp,
                "--output-dir", str(out_dir), "--quiet", "--no-plots",
-               "--parallel", "off",      # the sweep fills the CPUs with runs already
                "--report-js", str(Path(out_dir).parent / "plotly.min.js")]   # one copy for all runs' report.html
         if self.stop_time is not None:
             cmd += ["--stop-time", repr(float(self.stop_time))]

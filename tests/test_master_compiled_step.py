@@ -1,7 +1,7 @@
 """The master's compiled Gauss-Seidel step (orchestrator/csrc/gs_step.c) against its Python loop.
 
 Truth: ``Master(compiled_step=False)``, the Python loop of ``Master.do_step`` (itself tested
-against the monolithic loop, the parallel master and fmpy.ssp elsewhere).  The compiled step must
+against the monolithic loop and fmpy.ssp elsewhere).  The compiled step must
 give the same values bit for bit, the same state, and the same errors at the same step.
 """
 from __future__ import annotations
@@ -29,7 +29,7 @@ def test_ariane4_same_values_and_state_as_the_python_loop():
     if not path.is_file():
         pytest.skip("ssp/ariane4.ssp not built (make ssp)")
     structure = load(path)
-    masters = [Master(structure, step_size=structure.step_size, parallel=False, compiled_step=c) for c in (True, False)]
+    masters = [Master(structure, step_size=structure.step_size, compiled_step=c) for c in (True, False)]
     for m in masters:
         m.initialize()
     assert masters[0]._cstep is not None and masters[1]._cstep is None
@@ -48,7 +48,7 @@ def test_ariane4_same_values_and_state_as_the_python_loop():
 
 def _failure(folder, compiled: bool):
     structure = load(folder)
-    m = Master(structure, step_size=0.1, parallel=False, compiled_step=compiled, watch=["bad.y", "bad.z"])
+    m = Master(structure, step_size=0.1, compiled_step=compiled, watch=["bad.y", "bad.z"])
     m.initialize()
     assert (m._cstep is not None) == compiled
     try:
@@ -69,17 +69,16 @@ def test_errors_as_the_python_loop_reports_them(fmus, tmp_path, times):  # noqa:
     assert compiled is not None and compiled == python
 
 
-def test_parallel_and_jacobi_masters_keep_the_python_loop():
+def test_the_jacobi_master_keeps_the_python_loop():
     path = REPO / "ssp" / "ariane4.ssp"
     if not path.is_file():
         pytest.skip("ssp/ariane4.ssp not built (make ssp)")
     structure = load(path)
-    for kwargs in (dict(algorithm="jacobi", parallel=False), dict(parallel=True)):
-        m = Master(structure, step_size=structure.step_size, **kwargs)
-        m.instantiate()
-        try:
-            assert m._cstep is None, kwargs
-        finally:
-            m.terminate()
+    m = Master(structure, step_size=structure.step_size, algorithm="jacobi")
+    m.instantiate()
+    try:
+        assert m._cstep is None
+    finally:
+        m.terminate()
     with pytest.raises(ValueError, match="compiled_step"):
         Master(structure, step_size=structure.step_size, compiled_step="yes")

@@ -184,6 +184,27 @@ def test_jacobi_option(fmus, tmp_path):
     np.testing.assert_array_equal(results["jacobi"]["src.force"], results["gauss-seidel"]["src.force"])
 
 
+def test_the_removed_parallel_option_is_ignored_with_a_one_line_note(fmus, tmp_path):
+    """``--parallel`` (the worker-process mode, removed 2026-12-20): a script that still passes it
+    runs as before, same results, with one note on stderr instead of an error."""
+    folder = make_case("oscillator", tmp_path, fmus)
+    outs = {}
+    for extra in ((), ("--parallel", "on"), ("--parallel", "off")):
+        out = outs[extra] = tmp_path / ("-".join(extra) or "plain")
+        r = run(folder, *extra, "--quiet", "--no-plots", "--output-dir", out)
+        assert r.returncode == 0, r.stderr
+        if extra:
+            lines = r.stderr.strip().splitlines()
+            assert len(lines) == 1 and lines[0].startswith(f"note: --parallel {extra[1]} ignored: parallel "
+                                                           "stepping was removed"), r.stderr
+        else:
+            assert r.stderr == ""
+    for out in outs.values():
+        assert (out / "results.csv").read_bytes() == (outs[()] / "results.csv").read_bytes()
+        assert "worker_processes" not in summary_of(out)
+    assert "--parallel" not in run("--help").stdout
+
+
 def test_archive_and_folder_give_identical_results(fmus, tmp_path):
     from tools.pack_ssp import pack
     folder = make_case("oscillator", tmp_path, fmus)

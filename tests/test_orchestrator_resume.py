@@ -228,6 +228,18 @@ def test_resume_refuses_other_options_and_missing_checkpoints(killed, tmp_path):
         assert len(lines) == 1 and expected in lines[0], (args, r.stderr)
 
 
+def test_a_checkpoint_naming_the_removed_parallel_option_resumes_identically(reference, killed, tmp_path):
+    """A checkpoint written when ``--parallel`` existed stores it among its options: it is dropped
+    (it said how the run stepped, not what it computed), and ``--parallel`` given with ``--resume``
+    is ignored with the one-line note of run.parse_args."""
+    out = damaged(killed, tmp_path, _edit_checkpoint(lambda ck: ck["args"].update(parallel="on")))
+    r = run("--resume", out, "--parallel", "on")
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.startswith("note: --parallel on ignored") and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert (out / "results.csv").read_bytes() == (reference / "results.csv").read_bytes()
+    assert without_wall_clock(summary_of(out)) == without_wall_clock(summary_of(reference))
+
+
 def test_a_new_run_in_the_folder_removes_an_old_checkpoint(killed, tmp_path):
     out = tmp_path / "run"
     shutil.copytree(killed, out)

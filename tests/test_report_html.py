@@ -119,7 +119,7 @@ def test_sweep_runs_share_one_plotly_file(tmp_path):
 def test_the_report_changes_neither_results_csv_nor_summary_json(tmp_path):
     def run(out, *extra):
         r = subprocess.run([sys.executable, str(RUN_PY), str(ARIANE4), "--stop-time", "300", "--quiet",
-                            "--no-plots", "--parallel", "off", "--set", "controller.tau_m1=25",
+                            "--no-plots", "--set", "controller.tau_m1=25",
                             "--output-dir", str(out), *extra], capture_output=True, text=True, timeout=300)
         assert r.returncode == 0 and r.stderr == "", r.stderr
         return json.loads((out / "summary.json").read_text())

@@ -333,9 +333,8 @@ class _Ours:
         sys.path.insert(0, str(REPO))
         from orchestrator.master import Master
         from orchestrator.ssp import load
-        # serial (parallel=False): one process, as the other engines run our Python FMUs
         self.m = Master(load(ssp.archive), step_size=step_size, start_time=ssp.start_time,
-                        algorithm=algorithm, record=[], watch=watch, parallel=False)
+                        algorithm=algorithm, record=[], watch=watch)
         self.m.initialize()
 
     def step(self, n: int = 1) -> None:

@@ -1,9 +1,9 @@
 /*
- * One Gauss-Seidel macro step of the master's local FMUs in C (orchestrator/master.py, "compiled
+ * One Gauss-Seidel macro step of the master's FMUs in C (orchestrator/master.py, "compiled
  * step"): per component in step order, its per-step inputs gathered from the output buffers
  * (with the connections' linear conversions), fmi2SetReal, fmi2DoStep, fmi2GetReal, and the
  * NaN/inf check of the outputs read.  The same operations, in the same order, on the same
- * buffers as Master.do_step's Python loop (which stays for the parallel and Jacobi masters), so
+ * buffers as Master.do_step's Python loop (which stays for the Jacobi master), so
  * the results are the same bits; what goes is the Python around the nine FMI calls of a step
  * (ctypes argument handling, list copies, the loop itself).
  *
