@@ -278,7 +278,10 @@ def chaser_reactions(F_ct: Vec3, T_ct: Vec3, r: Vec3) -> tuple[Vec3, Vec3]:
 
     .. math::
         \\vec F_{tc} = -\\vec F_{ct}, \\qquad
-        \\vec T_{tc} = -\\vec T_{ct} - \\vec r \\times \\vec F_{ct}
+        \\vec T_{tc} = -(\\vec T_{ct} + \\vec r \\times \\vec F_{ct})
+
+    (the torque summed left to right, then negated: the association of the pre-issue-17
+    ``TargetModel``, commit a944a7d, so the reactions keep its bits).
 
     Parameters
     ----------
@@ -297,9 +300,9 @@ def chaser_reactions(F_ct: Vec3, T_ct: Vec3, r: Vec3) -> tuple[Vec3, Vec3]:
     fx, fy, fz = F_ct
     rx, ry, rz = r
     return ((-fx, -fy, -fz),
-            (-T_ct[0] - (ry * fz - rz * fy),
-             -T_ct[1] - (rz * fx - rx * fz),
-             -T_ct[2] - (rx * fy - ry * fx)))
+            (-(T_ct[0] + ry * fz - rz * fy),
+             -(T_ct[1] + rz * fx - rx * fz),
+             -(T_ct[2] + rx * fy - ry * fx)))
 
 
 # --- seed 000 eqs (3), (5)-(9) in one call ---------------------------------------------------

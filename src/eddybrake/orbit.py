@@ -57,6 +57,19 @@ def _wrap(angle: float) -> float:
 
 # --- gravity -------------------------------------------------------------------------------
 
+def _gravity_coefficient(r_N: Vec3, mu: float) -> float:
+    """:math:`-\\mu/|\\vec r|^3` [1/s^2] of :func:`gravity_acceleration` and
+    :func:`gravity_force` for ``mu != 0``, with their checks."""
+    if not mu > 0.0:
+        raise ValueError(f"mu must be >= 0 m^3/s^2, got {mu}")
+    x, y, z = r_N
+    r2 = x * x + y * y + z * z
+    if r2 == 0.0:
+        raise ValueError("gravity_acceleration: r_N must be non-zero (the centre of the Earth), "
+                         "got (0, 0, 0)")
+    return -mu / (r2 * math.sqrt(r2))
+
+
 def gravity_acceleration(r_N: Vec3, mu: float = MU_EARTH) -> Vec3:
     """Point-mass gravity acceleration.
 
@@ -84,19 +97,16 @@ def gravity_acceleration(r_N: Vec3, mu: float = MU_EARTH) -> Vec3:
     """
     if mu == 0.0:
         return (0.0, 0.0, 0.0)
-    if not mu > 0.0:
-        raise ValueError(f"mu must be >= 0 m^3/s^2, got {mu}")
     x, y, z = r_N
-    r2 = x * x + y * y + z * z
-    if r2 == 0.0:
-        raise ValueError("gravity_acceleration: r_N must be non-zero (the centre of the Earth), "
-                         "got (0, 0, 0)")
-    k = -mu / (r2 * math.sqrt(r2))
+    k = _gravity_coefficient(r_N, mu)
     return (k * x, k * y, k * z)
 
 
 def gravity_force(r_N: Vec3, mass_kg: float, mu: float = MU_EARTH) -> Vec3:
     """Point-mass gravity force :math:`\\vec F_g = -\\mu m \\vec r / r^3` [N], seed 000 eq (22).
+
+    Evaluated as :math:`((-\\mu/r^3)\\,m)\\,\\vec r` (one scale of the position, the association
+    of the pre-issue-17 ``TargetModel``, commit a944a7d: same bits as that code).
 
     Parameters
     ----------
@@ -112,8 +122,11 @@ def gravity_force(r_N: Vec3, mass_kg: float, mu: float = MU_EARTH) -> Vec3:
     Vec3
         Force, ECI components [N].
     """
-    gx, gy, gz = gravity_acceleration(r_N, mu)
-    return (mass_kg * gx, mass_kg * gy, mass_kg * gz)
+    if mu == 0.0:
+        return (0.0, 0.0, 0.0)
+    x, y, z = r_N
+    k = _gravity_coefficient(r_N, mu) * mass_kg
+    return (k * x, k * y, k * z)
 
 
 # --- scalar relations ----------------------------------------------------------------------

@@ -5,6 +5,7 @@
  * Python step's bits (tests/test_compiled_bodies.py):
  *
  *   Python                                   here
+ *   orbit._gravity_coefficient                gravity_coefficient
  *   orbit.gravity_acceleration, gravity_force   gravity_acceleration, gravity_force
  *   gravity_gradient.gravity_gradient_torque    gravity_gradient_torque
  *   eddy.eddy_source                            eddy_source
@@ -37,26 +38,37 @@ enum { BODIES_E_GRAVITY = RB_LOADS_FAILED, BODIES_E_COIL, BODIES_E_ARG };
 
 /* --- orbit ------------------------------------------------------------------------------- */
 
-/* orbit.gravity_acceleration: -mu r/|r|^3; zero for mu = 0; status where it raises */
-static int gravity_acceleration(vec3 r, double mu, vec3 *g)
+/* orbit._gravity_coefficient: -mu/|r|^3 for mu != 0; status where it raises */
+static int gravity_coefficient(vec3 r, double mu, double *k)
 {
-    double r2, k;
-    if (mu == 0.0) { *g = V3_ZERO; return 0; }
+    double r2;
     if (!(mu > 0.0)) return BODIES_E_GRAVITY;
     r2 = r.x * r.x + r.y * r.y + r.z * r.z;
     if (r2 == 0.0) return BODIES_E_GRAVITY;
-    k = -mu / (r2 * sqrt(r2));
+    *k = -mu / (r2 * sqrt(r2));
+    return 0;
+}
+
+/* orbit.gravity_acceleration: (-mu/|r|^3) r; zero for mu = 0 */
+static int gravity_acceleration(vec3 r, double mu, vec3 *g)
+{
+    double k;
+    int st;
+    if (mu == 0.0) { *g = V3_ZERO; return 0; }
+    if ((st = gravity_coefficient(r, mu, &k)) != 0) return st;
     *g = v3(k * r.x, k * r.y, k * r.z);
     return 0;
 }
 
-/* orbit.gravity_force: m g */
+/* orbit.gravity_force: ((-mu/|r|^3) m) r; zero for mu = 0 */
 static int gravity_force(vec3 r, double mass, double mu, vec3 *F)
 {
-    vec3 g;
-    int st = gravity_acceleration(r, mu, &g);
-    if (st) return st;
-    *F = v3(mass * g.x, mass * g.y, mass * g.z);
+    double k;
+    int st;
+    if (mu == 0.0) { *F = V3_ZERO; return 0; }
+    if ((st = gravity_coefficient(r, mu, &k)) != 0) return st;
+    k = k * mass;
+    *F = v3(k * r.x, k * r.y, k * r.z);
     return 0;
 }
 
@@ -91,12 +103,12 @@ static vec3 moment_torque(vec3 m, vec3 B) { return v3_cross(m, B); }
 /* eddy.moment_force: Lambda m, seed 000 eq (7) */
 static vec3 moment_force(const mat3 *L, vec3 m) { return m3_vec(L, m); }
 
-/* eddy.chaser_reactions: F_tc = -F_ct, T_tc = -T_ct - r x F_ct, seed 000 eqs (8)-(9) */
+/* eddy.chaser_reactions: F_tc = -F_ct, T_tc = -(T_ct + r x F_ct), seed 000 eqs (8)-(9) */
 static void chaser_reactions(vec3 F, vec3 T, vec3 r, vec3 *F_tc, vec3 *T_tc)
 {
     *F_tc = v3(-F.x, -F.y, -F.z);
-    *T_tc = v3(-T.x - (r.y * F.z - r.z * F.y), -T.y - (r.z * F.x - r.x * F.z),
-               -T.z - (r.x * F.y - r.y * F.x));
+    *T_tc = v3(-(T.x + r.y * F.z - r.z * F.y), -(T.y + r.z * F.x - r.x * F.z),
+               -(T.z + r.x * F.y - r.y * F.x));
 }
 
 /* --- bodies ------------------------------------------------------------------------------ */
