@@ -241,7 +241,11 @@ def test_ecos_command_line_a_cpp_host_runs_the_ssp(tmp_path):
     with open(tmp_path / "ariane4_one_set.csv") as f:
         rows = list(csv.reader(f))
     header = [h.strip().split("[")[0].replace("::", ".") for h in rows[0]]
-    table = np.array([[float(x) for x in row] for row in rows[1:]])
+    # the String variables (physics_core: "compiled"/"python") are recorded too: keep the numbers
+    strings = [i for i, h in enumerate(header) if h.endswith(".physics_core")]
+    assert {rows[1][i].strip() for i in strings} <= {"compiled", "python"}, [rows[1][i] for i in strings]
+    header = [h for i, h in enumerate(header) if i not in strings]
+    table = np.array([[float(x) for i, x in enumerate(row) if i not in strings] for row in rows[1:]])
     ours = run_isolated("ours-jacobi", ARIANE4, OUTPUTS, stop)
     times = table[:, header.index("time")]
     np.testing.assert_array_equal(times, np.arange(0.0, stop + 1.0))
