@@ -6,7 +6,7 @@
 
 Runs ``orchestrator/run.py ssp/<case>.ssp --quiet --no-plots --output-dir DIR`` in a child
 process with the case's own stop conditions and output interval (Ariane-4: |omega| <= 3 deg/s,
-about 1.63e6 steps, issue 9 target <= 3 min; Ariane-5: <= 6 deg/s, target <= 15 min), then prints
+about 1.63e6 steps, issue 17 target <= 45 s; Ariane-5: <= 6 deg/s, target <= 5 min), then prints
 a markdown table: steps, simulated time, wall time (the child process, start-up included, and
 run.py's own figure, which starts before the FMUs are instantiated), us per step, real-time
 factor, stop reason, peak RSS and the case's summary values.  ``--quick`` adds
@@ -26,7 +26,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 RUN_PY = REPO / "orchestrator" / "run.py"
-TARGET_S = {"ariane4": 180.0, "ariane5": 900.0}          # issue 9
+TARGET_S = {"ariane4": 45.0, "ariane5": 300.0}           # issue 17 (issue 9: 180 s and 900 s)
 
 
 def run_case(case: str, out_dir: Path, extra: list[str], plots: bool) -> dict:
@@ -72,7 +72,7 @@ def format_result(r: dict) -> str:
     if s.get("warnings"):
         L.append("Warnings: " + "; ".join(f"t = {w['time_s']:g} s: {w['reason']}" for w in s["warnings"]))
     if verdict:
-        L.append(f"Issue 9 wall-time target: {verdict}.")
+        L.append(f"Issue 17 wall-time target: {verdict}.")
     L.append(f"Command: `python {r['command']}`")
     if r["exit"] not in (0,):
         L.append(f"stderr: {r['stderr'].splitlines()[-1:] if r['stderr'] else ''}")
