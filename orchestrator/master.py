@@ -1,4 +1,5 @@
-"""The master algorithm: fixed-step co-simulation of FMI 2.0 co-simulation FMUs through fmpy.
+"""The master algorithm: fixed-step co-simulation of FMI 2.0 co-simulation FMUs through fmpy
+(and of FMI 3.0 ones: orchestrator/fmi3.py).
 
 One macro step of length ``h`` from ``t``:
 
@@ -186,6 +187,10 @@ class _Slave:
     def vr(self, var: str) -> int:
         return self.vars[var].valueReference
 
+    def real_outputs(self) -> list[str]:
+        """Names of the Real outputs (what the master records by default)."""
+        return [v.name for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
+
     def set_io(self, inputs: list[str], outputs: list[str], recorded: list[str],
                n_in_step: int | None = None, n_out_step: int | None = None) -> None:
         """``outputs`` are read after every step, ``recorded`` (the rest) only when recording.
@@ -282,6 +287,15 @@ class Master:
         s = self.structure
         self.order = self._step_order()
         for name, comp in s.components.items():
+            if read_model_description(str(comp.fmu_path)).fmiVersion.startswith("3"):
+                from .fmi3 import Slave3             # FMI 3.0 (orchestrator/fmi3.py)
+                slave = self.slaves[name] = Slave3(name, comp.fmu_path, self._work, None)
+                slave.step_of_log = lambda: self.steps
+                try:
+                    slave.instantiate(self._on_log)
+                except Exception as exc:
+                    raise FMUError(name, "fmi3InstantiateCoSimulation", self.start_time, 3, str(exc)) from None
+                continue
             slave = _Slave(name, comp.fmu_path, self._work, None)
             slave.step_of_log = lambda: self.steps
             self.slaves[name] = slave
@@ -343,8 +357,7 @@ class Master:
             ins[n] += fixed_ins[n]
             outs[n] += fixed_outs[n]
         if self.record is None:
-            self.record = [f"{n}.{v.name}" for n, sl in self.slaves.items()
-                           for v in sl.md.modelVariables if v.causality == "output" and v.type == "Real"]
+            self.record = [f"{n}.{v}" for n, sl in self.slaves.items() for v in sl.real_outputs()]
         recs: dict[str, list[str]] = {n: [] for n in s.components}
         for full in self.record:
             comp, _, var = full.partition(".")
@@ -397,7 +410,8 @@ class Master:
     def _compiled_step(self):
         """The arguments of ``gs_step`` for this master (module docstring), or None: the Python
         loop steps (Jacobi master, ``compiled_step=False``, library not built)."""
-        if self.compiled_step is False or self.algorithm != "gauss-seidel":
+        if (self.compiled_step is False or self.algorithm != "gauss-seidel"
+                or any(getattr(sl, "fmi3", False) for sl in self.slaves.values())):
             return None
         function = gs_step_function()
         if function is None:
@@ -455,7 +469,7 @@ class Master:
                 where = f"parameter '{name}.{p.name}' ({p.origin})"
                 try:
                     if p.type == "Real":
-                        sl.fmu.setReal(vr, [float(p.value)])
+                        sl.fmu.setReal(vr, [p.value if isinstance(p.value, list) else float(p.value)])
                     elif p.type == "Integer":
                         sl.fmu.setInteger(vr, [int(p.value)])
                     elif p.type == "Boolean":

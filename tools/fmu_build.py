@@ -490,3 +490,145 @@ def _repack(raw_fmu: Path, target: Path, default_experiment: Optional[dict],
                               "(tools/fmi2_shim); pythonfmu's binary is pythonfmu-export.so.\n")
             zout.writestr("documentation/index.html", documentation_html(xml))
     os.replace(tmp_target, target)
+
+
+# ---------------------------------------------------------------------------- FMI 3.0
+#: Where the FMI 3.0 FMUs go (tools/build_fmus3.py, ``make fmus3``); the FMI 2.0 twins are in fmus/.
+FMI3_OUT = REPO / "fmus" / "fmi3"
+#: FMI 3.0 order of the children of fmiModelDescription
+_ROOT_ORDER3 = ("ModelExchange", "CoSimulation", "ScheduledExecution", "UnitDefinitions",
+                "TypeDefinitions", "LogCategories", "DefaultExperiment", "ModelVariables",
+                "ModelStructure")
+_FMI3_TYPES = ("Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64",
+               "UInt64", "Boolean", "String", "Binary", "Enumeration", "Clock")
+
+
+def postprocess_model_description3(xml: bytes) -> bytes:
+    """FMI 3.0 modelDescription.xml of pythonfmu3 with ``UnitDefinitions`` (tools/fmu_units.py,
+    as the FMI 2.0 build) and the checks of :func:`postprocess_model_description`: every variable
+    has a description, every Float64 a known unit, and there is a DefaultExperiment."""
+    root = ET.fromstring(xml)
+    problems, units = [], []
+    for var in root.find("ModelVariables"):
+        name = var.get("name")
+        if var.tag not in _FMI3_TYPES:
+            problems.append(f"variable {name!r} has the unknown type {var.tag}")
+        if not (var.get("description") or "").strip():
+            problems.append(f"variable {name!r} has no description")
+        if var.tag == "Float64":
+            if not var.get("unit"):
+                problems.append(f"Float64 variable {name!r} has no unit")
+            else:
+                units.append(var.get("unit"))
+    if root.find("DefaultExperiment") is None:
+        problems.append("no DefaultExperiment (set default_experiment on the slave class)")
+    if problems:
+        raise FmuBuildError("modelDescription.xml (FMI 3.0): " + "; ".join(problems))
+    try:
+        unit_element = unit_definitions(units)
+    except ValueError as exc:
+        raise FmuBuildError(str(exc)) from None
+    for old in root.findall("UnitDefinitions"):
+        root.remove(old)
+    if units:
+        root.append(unit_element)
+    children = sorted(list(root), key=lambda e: _ROOT_ORDER3.index(e.tag)
+                      if e.tag in _ROOT_ORDER3 else len(_ROOT_ORDER3))
+    for child in list(root):
+        root.remove(child)
+    root.extend(children)
+    tool = root.get("generationTool", "PythonFMU3")
+    if "fmu_build" not in tool:
+        root.set("generationTool", f"{tool} + eddybrake tools/fmu_build.py")
+    ET.indent(root, space="  ")
+    buffer = io.BytesIO()
+    ET.ElementTree(root).write(buffer, encoding="UTF-8", xml_declaration=True)
+    return buffer.getvalue() + b"\n"
+
+
+def fmi2_script_of(script3: Path) -> Path:
+    """``src/target_fmu/target_body_fmi3.py`` -> ``src/target_fmu/target_body.py`` (the FMI 2.0
+    script that declares the variables; shipped beside the FMI 3.0 one)."""
+    script3 = Path(script3)
+    if not script3.stem.endswith("_fmi3"):
+        raise FmuBuildError(f"an FMI 3.0 script is named <fmi2 script>_fmi3.py, got {script3.name}")
+    return script3.with_name(script3.stem[:-len("_fmi3")] + ".py")
+
+
+def build_fmu3(script: Path | str, out_dir: Path | str = FMI3_OUT, validate: bool = True) -> Path:
+    """Build an FMI 3.0 script (``src/*_fmu/*_fmi3.py``, fmu_common/fmi3.py) with pythonfmu3
+    into ``out_dir/<modelIdentifier>.fmu``, in a fresh Python process (pythonfmu3 imports the
+    script; this process may hold an FMU's copies of the packages).
+
+    ``resources/`` gets the script, its FMI 2.0 script, ``src/eddybrake`` (with the compiled core
+    modules of this interpreter, as :func:`build_fmu`), ``src/fmu_common`` and pythonfmu's Python
+    files (FmuSlave derives from pythonfmu's Fmi2Slave); modelDescription.xml gets units
+    (:func:`postprocess_model_description3`); ``canGetAndSetFMUState``,
+    ``canSerializeFMUState`` and ``canHandleVariableCommunicationStepSize`` are on (pythonfmu3
+    writes the last one false unless asked); ``fmpy validate`` must find no problem.
+    """
+    import json
+    args = {"script": str(script), "out_dir": str(out_dir), "validate": validate}
+    code = ("import json, sys; sys.path[:0] = [sys.argv[2], sys.argv[3]]\n"
+            "from tools.fmu_build import _build_fmu3_here, FmuBuildError\n"
+            "try:\n    print(_build_fmu3_here(**json.loads(sys.argv[1])))\n"
+            "except FmuBuildError as exc:\n    print(exc, file=sys.stderr); sys.exit(3)\n")
+    done = subprocess.run([sys.executable, "-c", code, json.dumps(args), str(REPO), str(SRC)],
+                          capture_output=True, text=True, cwd=str(REPO))
+    if done.returncode != 0:
+        raise FmuBuildError(done.stderr.strip() or f"building {script} failed (exit {done.returncode})")
+    return Path(done.stdout.strip().splitlines()[-1])
+
+
+def _build_fmu3_here(script: str, out_dir: str, validate: bool = True) -> Path:
+    import pythonfmu
+    from pythonfmu3 import FmuBuilder as Fmu3Builder
+
+    script = Path(script).resolve()
+    script2 = fmi2_script_of(script)
+    for path in (script, script2):
+        if not path.is_file():
+            raise FmuBuildError(f"FMU script {path} does not exist")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ccore = compiled_modules()
+    with tempfile.TemporaryDirectory(prefix="fmu_build3_") as tmp:
+        fmi2_framework = Path(tmp) / "pythonfmu"
+        fmi2_framework.mkdir()
+        for file in Path(pythonfmu.__file__).parent.glob("*.py"):
+            shutil.copy2(file, fmi2_framework)
+        project_files = [SRC / "eddybrake", SRC / "fmu_common", script2, fmi2_framework]
+        sys.path.insert(0, str(SRC))
+        try:
+            raw_fmu = Path(Fmu3Builder.build_FMU(script, dest=tmp, project_files=project_files,
+                                                 canGetAndSetFMUState=True,
+                                                 canSerializeFMUState=True,
+                                                 canHandleVariableCommunicationStepSize=True))
+        except Exception as exc:
+            raise FmuBuildError(f"pythonfmu3 could not build {script}: "
+                                f"{type(exc).__name__}: {exc}") from exc
+        finally:
+            sys.path.remove(str(SRC))
+        target = out_dir / raw_fmu.name
+        tmp_target = target.with_suffix(f".{os.getpid()}.tmp")
+        with zipfile.ZipFile(raw_fmu) as zin, \
+                zipfile.ZipFile(tmp_target, "w", compression=zipfile.ZIP_DEFLATED) as zout:
+            zout.writestr("modelDescription.xml",
+                          postprocess_model_description3(zin.read("modelDescription.xml")))
+            for info in zin.infolist():
+                name = info.filename
+                if (name == "modelDescription.xml" or "/__pycache__/" in name
+                        or name.endswith(".pyc") or _is_compiled_module(name)):
+                    continue
+                zout.writestr(name, zin.read(name))
+            for module in ccore:      # this interpreter's build only, as build_fmu
+                zout.write(module, CCORE_RESOURCES + module.name)
+        os.replace(tmp_target, target)
+    if validate:
+        from fmpy.validation import validate_fmu
+        problems = validate_fmu(str(target))
+        if problems:
+            raise FmuBuildError(f"fmpy validate found {len(problems)} problem(s) in {target}:\n  "
+                                + "\n  ".join(problems))
+    return target
+
