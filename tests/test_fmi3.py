@@ -198,11 +198,90 @@ def test_bad_input_gives_fmi3_error_with_a_message(fmi3_fmus, tmp_path):
         slave.exitInitializationMode()
         slave.doStep(0.0, 1.0)
         slave.setFloat64([vr["coil_centre_N"]], [7078137.0, float("nan"), 0.0])
-        with pytest.raises(Exception, match="3"):
+        with pytest.raises(Exception, match=r"status 3 \(error\)"):
             slave.doStep(1.0, 1.0)
         assert any("input coil_centre_N[2] must be finite" in m for _, m in messages), messages
     finally:
         slave.freeInstance()
+
+
+def _instance3(fmu, unzip, name, log=None):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Slave
+    md = read_model_description(str(fmu))
+    slave = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(fmu), unzipdir=str(unzip)),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    slave.instantiate(loggingOn=log is not None, logMessage=log)
+    return slave, md, {v.name: v.valueReference for v in md.modelVariables}
+
+
+def test_bad_parameter_is_fmi3_fatal_with_the_message(fmi3_fmus, tmp_path):
+    """mass_kg = -5: the message of the FMI 2.0 FMU, then fmi3Fatal (pythonfmu3, see below)."""
+    messages = []
+    slave, _, vr = _instance3(fmi3_fmus["target"], tmp_path / "u", "neg",
+                              lambda env, status, category, message: messages.append((status, message.decode())))
+    slave.setFloat64([vr["mass_kg"]], [-5.0])
+    slave.enterInitializationMode()
+    with pytest.raises(Exception, match=r"status 4 \(fatal\)"):
+        slave.exitInitializationMode()
+    assert (3, "neg: parameter mass_kg must be > 0 kg, got -5.0") in messages, messages
+
+
+def test_fmi3_state_round_trip(fmi3_fmus, tmp_path):
+    """fmi3GetFMUState / SerializeFMUState after 5 steps, 5 more steps, restore the deserialised
+    state: the 5 steps again give the same bits (arrays and model state restored)."""
+    slave, md, vr = _instance3(fmi3_fmus["target"], tmp_path / "u", "state")
+    outs = [v for v in md.modelVariables if v.causality == "output" and v.type == "Float64"]
+    n = sum(v.shape[0] if v.shape else 1 for v in outs)
+    read = lambda: _bits(slave.getFloat64([v.valueReference for v in outs], nValues=n))  # noqa: E731
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    for k in range(5):
+        slave.doStep(float(k), 1.0)
+    blob = slave.serializeFMUState(slave.getFMUState())
+    first = []
+    for k in range(5, 10):
+        slave.doStep(float(k), 1.0)
+        first.append(read())
+    slave.setFMUState(slave.deserializeFMUState(blob))
+    again = []
+    for k in range(5, 10):
+        slave.doStep(float(k), 1.0)
+        again.append(read())
+    assert again == first
+    slave.terminate()
+    slave.freeInstance()
+
+
+_ALONE = """
+import sys
+from fmpy import extract, read_model_description
+from fmpy.fmi3 import FMU3Slave
+fmu = sys.argv[1]
+md = read_model_description(fmu)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+s = FMU3Slave(guid=md.guid, unzipDirectory=extract(fmu), modelIdentifier=md.coSimulation.modelIdentifier,
+              instanceName="alone")
+s.instantiate()
+s.enterInitializationMode()
+s.exitInitializationMode()
+s.doStep(0.0, 1.0)
+import eddybrake
+print(s.getString([vr["physics_core"]])[0], eddybrake.__file__)
+"""
+
+
+@pytest.mark.parametrize("name", list(FMI3_SCRIPTS))
+def test_fmi3_fmu_alone_runs_its_shipped_compiled_core(fmi3_fmus, name):
+    """In a fresh process without the repository on sys.path, each FMI 3.0 FMU imports the
+    packages of its resources/ and runs the compiled core modules shipped there."""
+    import subprocess
+    import sys
+    done = subprocess.run([sys.executable, "-c", _ALONE, str(fmi3_fmus[name])], capture_output=True,
+                          text=True, cwd="/", timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    core, package = done.stdout.split()
+    assert core == "compiled" and "/resources/eddybrake/" in package and str(REPO) not in package
 
 
 # --- the SSP 2.0 case ssp/ariane4_fmi3 ------------------------------------------------------
