@@ -11,6 +11,11 @@ editing ``CASES`` below) to change the geometry (orbit, distance, formation), si
 ECI states of both bodies are computed from it here.  ``tools/pack_ssp.py`` (``make ssp``) packs
 each folder with the FMUs into ``ssp/<case>.ssp``.
 
+The shape is one every engine we tried runs as it is (docs/interop.md): every connection goes
+from an output to an input (libcosim and FMU Manipulation Toolbox connect nothing else), and
+every parameter set of a case is named after the case (an engine that applies one set by name,
+such as ecos, then applies the whole case).
+
 Cases with ``system="target"`` (seed 001: ``envisat``, ``envisat_gg_*``, ``flat_satellite_gg``)
 are systems of one component, the target FMU alone, with no connections and only
 ``resources/target.ssv``; their annotation has no stop condition and names target variables only.
@@ -268,10 +273,6 @@ RECORDED = {
                    ("dv_sum_m_s", "m/s"), ("dv_combined_m_s", "m/s"), ("omega_c_deg_s", "deg/s")]
                   + [(v, "N") for v in vec3("F1_N") + vec3("F2_N")],
 }
-# the chaser's outputs that are fixed after initialization (FMI calculated parameters)
-CALCULATED = {"coil_ampere_turns_A", "coil_loop_radius_m", "mass_out_kg",
-              *[f"inertia_out_C_{c}" for c in ("xx", "yy", "zz", "xy", "xz", "yz")],
-              *[f"coil_axis_out_C.{c}" for c in "xyz"]}
 # SSD element order = the Gauss-Seidel step order of our master where the connections form a
 # cycle: the controller (sensing at t), then the target (coil pose at t), then the chaser (the
 # target's reaction over the same step): docs/fmu_interface.md.
@@ -282,7 +283,7 @@ def ssd(name: str, case: dict) -> str:
     conns = connections()
     connectors: dict[str, dict[str, tuple[str, str]]] = {c: {} for c in FMU_FILES}
     for sc, sv, ec, ev, u in conns:
-        connectors[sc][sv] = ("calculatedParameter" if sv in CALCULATED else "output", u)
+        connectors[sc][sv] = ("output", u)         # every connection: output -> input
         connectors[ec][ev] = ("input", u)
     for comp, items in RECORDED.items():
         for v, u in items:
@@ -425,9 +426,11 @@ def write_case(name: str) -> Path:
     folder = HERE / name
     (folder / "resources").mkdir(parents=True, exist_ok=True)
     (folder / "SystemStructure.ssd").write_text(ssd(name, case))
-    (folder / "resources" / "target.ssv").write_text(ssv("target", target))
-    (folder / "resources" / "chaser.ssv").write_text(ssv("chaser", chaser))
-    (folder / "resources" / "controller.ssv").write_text(ssv("controller", ctrl))
+    # every parameter set of a case is named after the case: an engine that applies one set by
+    # name (ecos: init(parameter_set=...), `ecos simulate --parameterSet ariane4`) applies them all
+    (folder / "resources" / "target.ssv").write_text(ssv(name, target))
+    (folder / "resources" / "chaser.ssv").write_text(ssv(name, chaser))
+    (folder / "resources" / "controller.ssv").write_text(ssv(name, ctrl))
     return folder
 
 
@@ -554,7 +557,7 @@ def write_target_only_case(name: str) -> Path:
     folder = HERE / name
     (folder / "resources").mkdir(parents=True, exist_ok=True)
     (folder / "SystemStructure.ssd").write_text(ssd_target_only(name, case))
-    (folder / "resources" / "target.ssv").write_text(ssv("target", params))
+    (folder / "resources" / "target.ssv").write_text(ssv(name, params))     # named after the case
     return folder
 
 

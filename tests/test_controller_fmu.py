@@ -464,9 +464,16 @@ BAD_AT_INIT = [
 
 @pytest.mark.parametrize("values, message", BAD_AT_INIT, ids=[m[:40] for _, m in BAD_AT_INIT])
 def test_bad_parameter_or_input_at_init_gives_fmi2error_with_message(fmu, values, message):
+    """A bad parameter: fmi2Error from fmi2ExitInitializationMode.  A bad input given in
+    Initialization Mode: from the first fmi2DoStep, where it is used (an engine may leave the
+    inputs of a loop unset or zero at fmi2ExitInitializationMode)."""
     s = Slave(fmu, "bad")
     with pytest.raises(FMICallException) as info:
-        s.init(values)
+        if message.startswith("input"):
+            s.init(values)
+            s.fmu.doStep(0.0, H)
+        else:
+            s.init(values)
     assert info.value.status == 3                          # fmi2Error, not fmi2Fatal
     assert any(status == 3 and text.startswith(f"bad: {message}")
                for status, text in s.messages), s.messages

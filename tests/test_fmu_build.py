@@ -574,7 +574,9 @@ def test_fmu_state_serialization_continues_identically_in_fresh_instance(built):
     a.fmu.freeFMUstate(state)
     a.close()
 
-    payload = json.loads(blob.decode())         # pythonfmu serialises the state as JSON
+    header, _, body = blob.partition(b"\n")     # the shim's header line "EBS1 ...", then
+    assert header.startswith(b"EBS1 ")
+    payload = json.loads(body.decode())         # pythonfmu's state as JSON
     assert len(payload["__fmu_common__"]["model"]["delay_line"]) == 3
     b = Slave(built["osc"], built["osc_dir"], "b")   # default parameters: the state sets them
     b.init()

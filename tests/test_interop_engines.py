@@ -1,19 +1,26 @@
 """ssp/ariane4.ssp under co-simulation engines we did not write, compared with our master.
 
 Engines (each in its own Python process, ``tools.engines.run_isolated``): libcosim (Open
-Simulation Platform, PyPI ``libcosimpy``), ecos (PyPI ``ecospy``), ``fmpy.ssp.simulate_ssp``,
-and our ``orchestrator.master.Master`` with the Jacobi and the Gauss-Seidel scheme.  600 s at the
-SSD's step h = 1 s (OSP ``FixedStepAlgorithm baseStepSize``), values compared after every step.
+Simulation Platform, PyPI ``libcosimpy``), ecos (PyPI ``ecospy``) and its ``ecos`` command line,
+``fmpy.ssp.simulate_ssp``, and our ``orchestrator.master.Master`` with the Jacobi and the
+Gauss-Seidel scheme.  600 s at the SSD's step h = 1 s (OSP ``FixedStepAlgorithm
+baseStepSize``), values compared after every step.
 
-What each engine ignores of the SSP, and what the adapter does about it as a user would
-(``tools/engines.py``): libcosim refuses connections that start at a ``calculatedParameter``
-(the chaser's mass, inertia, coil axis, ampere-turns, loop radius): they are dropped and their
-constant values set as initial values of the receiving inputs; ecos applies a parameter set only
-when ``init()`` names it and each component binds its own set: the .ssv values are set
-explicitly; fmpy.ssp ignores parameter bindings (the .ssv values go in its ``parameter_set``),
-starts connections at 0 (set from the initial outputs instead) and labels each row with the
-start time of its step (shifted).  Each adapter reads every .ssv parameter back from the engine
+The same archive, unchanged, through each engine's ordinary API (``tools/engines.py``).  Our SSPs
+have a shape every engine runs (``ssp/make_cases.py``, checked by
+``test_every_case_connects_outputs_to_inputs_and_names_its_sets_after_the_case``): every
+connection goes from an output to an input (libcosim and FMU Manipulation Toolbox connect
+nothing else), and every parameter set is named after the case, so ecos's
+``init(parameter_set="ariane4")`` and ``ecos simulate --parameterSet ariane4`` apply the whole
+case.  libcosim and ecos need no adapter; fmpy.ssp ignores parameter bindings (the .ssv values go
+in its ``parameter_set``) and starts every connection at 0.0 at its first step (set from the
+initial outputs instead: a zero quaternion is refused by our controller, fmi2Error), and labels
+each row with the start time of its step (shifted).  Each engine's parameters are read back
 after the run (all 75 values of ariane4's .ssv files): equal to the files, or the run fails.
+
+The FMUs take what engines give them at initialisation
+(``test_fmus_initialise_with_zero_loop_inputs_and_refuse_them_at_the_first_step``): an input may
+be unset or zero at fmi2ExitInitializationMode; it is checked at the fmi2DoStep that uses it.
 
 Tolerances, derived from the coupling schemes:
 
@@ -48,9 +55,9 @@ differently by each engine: ours and fmpy.ssp stop with the FMU's status and mes
 aborts the process (it throws from a worker thread), ecos goes on stepping; the adapter then
 finds our FMU's ``fmi_status`` = 3 after the run.
 
-ecos's own command line (``ecos simulate``, a C++ host: the FMUs' shim loads libpython) runs a
-copy of the SSP whose three parameter sets share one name, and agrees with our Jacobi master to
-the 6 decimals of its CSV.
+ecos's own command line (``ecos simulate``, a C++ host: the FMUs' shim loads libpython) runs the
+archive itself with ``--parameterSet ariane4`` and agrees with our Jacobi master to the 6
+decimals of its CSV (the CSV's precision; ecospy gives the doubles: bitwise).
 
 ecospy needs Debian's ``libtbb12``: without it ``import ecospy`` raises OSError and the ecos
 tests are skipped with that reason, unless the environment variable CI is set (then they fail).
@@ -69,7 +76,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from tools.engines import SCHEME, EngineError, run_isolated  # noqa: E402
+from tools.engines import SCHEME, WORKAROUNDS, EngineError, run_isolated  # noqa: E402
 
 ARIANE4 = REPO / "ssp" / "ariane4.ssp"
 STOP_TIME = 600.0
@@ -136,14 +143,131 @@ def test_jacobi_engine_equals_our_jacobi_bitwise(runs, engine):
         np.testing.assert_array_equal(res.values[name], ours.values[name], err_msg=f"{engine}: {name}")
 
 
+@pytest.mark.parametrize("engine", ["libcosim", "ecos"])
+def test_libcosim_and_ecos_run_the_archive_unchanged_without_adapter(runs, engine):
+    """No workaround left in tools/engines.py for them: the archive as it is, the ordinary API."""
+    _get(runs, engine)
+    assert WORKAROUNDS[engine].startswith("none")
+
+
 @pytest.mark.parametrize("engine", ["libcosim", "ecos", "fmpy-ssp"])
-def test_calculated_parameters_reach_their_inputs(runs, engine):
-    """Connections from the chaser's calculated parameters (refused by libcosim, never re-read
-    by fmpy.ssp: the adapters' workarounds) deliver the chaser's values: 1402 kg, and N I =
-    500 turns x 115 A (chaser.ssv)."""
+def test_chaser_outputs_reach_their_inputs(runs, engine):
+    """The connections from the chaser's outputs coil_ampere_turns_A and mass_out_kg (once
+    calculated parameters, which libcosim refused) deliver the chaser's values: 1402 kg, and
+    N I = 500 turns x 115 A (chaser.ssv)."""
     res = _get(runs, engine)
     assert np.all(res.values["controller.chaser_mass_kg"] == 1402.0)
     assert np.all(res.values["target.coil_ampere_turns_A"] == 500.0 * 115.0)
+
+
+def _ssd(folder: Path):
+    from xml.etree import ElementTree as ET
+    return ET.parse(folder / "SystemStructure.ssd").getroot()
+
+
+sys.path.insert(0, str(REPO / "ssp"))
+from make_cases import CASES  # noqa: E402  (the cases ssp/make_cases.py writes)
+
+CASE_FOLDERS = sorted(CASES)
+
+
+@pytest.mark.parametrize("case", CASE_FOLDERS)
+def test_every_case_connects_outputs_to_inputs_and_names_its_sets_after_the_case(case):
+    """The shape every engine runs: each connection starts at an ``output`` connector and ends
+    at an ``input`` one; every parameter set bound by the case is named after the case."""
+    from xml.etree import ElementTree as ET
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+          "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+    folder = REPO / "ssp" / case
+    root = _ssd(folder)
+    assert root.get("name") == case
+    kinds = {(el.get("name"), c.get("name")): c.get("kind")
+             for el in root.iterfind("ssd:System/ssd:Elements/ssd:Component", ns)
+             for c in el.iterfind("ssd:Connectors/ssd:Connector", ns)}
+    assert set(kinds.values()) <= {"input", "output"}
+    for c in root.iterfind("ssd:System/ssd:Connections/ssd:Connection", ns):
+        assert kinds[c.get("startElement"), c.get("startConnector")] == "output", c.attrib
+        assert kinds[c.get("endElement"), c.get("endConnector")] == "input", c.attrib
+    sources = [b.get("source") for b in root.iter(f"{{{ns['ssd']}}}ParameterBinding")]
+    assert sources and all(ET.parse(folder / src).getroot().get("name") == case for src in sources)
+
+
+def test_connector_kinds_are_the_fmus_causalities():
+    """In the archive, each connector's kind is the causality of the FMU variable it names."""
+    from fmpy import read_model_description
+    from tools.engines import read_ssp
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        ssp = read_ssp(ARIANE4, tmp)
+        for comp in ssp.components.values():
+            causality = {v.name: v.causality for v in read_model_description(str(comp.fmu)).modelVariables}
+            for name, kind in comp.kinds.items():
+                assert causality[name] == kind, f"{comp.name}.{name}: connector {kind}, FMU {causality[name]}"
+
+
+def _instance(fmu_path: Path, name: str, messages: list):
+    from fmpy import calloc, extract, free, read_model_description
+    from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
+    md = read_model_description(str(fmu_path))
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(lambda env, inst, status, cat, msg: messages.append((status, msg.decode())))
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    cb.stepFinished = fmi2StepFinishedTYPE()
+    f = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu_path)),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    f.instantiate(callbacks=cb, loggingOn=True)
+    f._callbacks_kept = cb
+    return f, md
+
+
+FMUS = {"controller": "PdController.fmu", "target": "TargetBody.fmu", "chaser": "ChaserBody.fmu"}
+ZERO_REFUSED = {   # the first check each FMU makes of all-zero inputs at its first doStep
+    "controller": "input chaser_mass_kg must be > 0 kg, got 0.0",
+    "target": "input coil_loop_radius_m must be > 0 m, got 0.0",
+    "chaser": None,                      # zero forces and torques are valid inputs
+}
+
+
+@pytest.mark.parametrize("component", list(FMUS))
+def test_fmus_initialise_with_zero_loop_inputs_and_refuse_them_at_the_first_step(component, tmp_path):
+    """What engines give the FMUs: every input at 0.0 through initialisation (a container FMU
+    does that for a loop): fmi2ExitInitializationMode is fine; the first fmi2DoStep uses the
+    inputs and refuses a bad one with fmi2Error and a message naming the variable, its value and
+    unit.  A fresh instance whose inputs keep their start values steps fine (each start value is
+    valid on its own)."""
+    from fmpy.fmi1 import FMICallException
+    with zipfile.ZipFile(ARIANE4) as z:
+        fmu = Path(z.extract(f"resources/{FMUS[component]}", tmp_path))
+    messages = []
+    f, md = _instance(fmu, "zero", messages)
+    inputs = [v.valueReference for v in md.modelVariables if v.causality == "input" and v.type == "Real"]
+    f.setupExperiment(startTime=0.0)
+    f.setReal(inputs, [0.0] * len(inputs))
+    f.enterInitializationMode()
+    f.setReal(inputs, [0.0] * len(inputs))
+    f.exitInitializationMode()                      # no exception: fmi2OK
+    assert [m for s, m in messages if s >= 3] == []
+    if ZERO_REFUSED[component] is None:
+        f.doStep(0.0, 1.0)
+    else:
+        with pytest.raises(FMICallException) as err:
+            f.doStep(0.0, 1.0)
+        assert err.value.status == 3
+        assert any(s == 3 and m == f"zero: {ZERO_REFUSED[component]}" for s, m in messages), messages
+    f.terminate()
+    f.freeInstance()
+    messages.clear()
+    f, md = _instance(fmu, "start", messages)
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    for k in range(3):
+        f.doStep(float(k), 1.0)
+    assert [m for s, m in messages if s >= 2] == []
+    f.terminate()
+    f.freeInstance()
 
 
 def _relative_position(res):
@@ -204,11 +328,11 @@ def test_how_each_engine_reports_an_fmu_error(refused_ssp, engine, expected):
 
 def test_ecos_command_line_a_cpp_host_runs_the_ssp(tmp_path):
     """ecos's own command line (``ecos simulate``, C++: not a Python host, so our FMUs' shim
-    loads libpython; no ``LD_PRELOAD``) runs ariane4 and agrees with our Jacobi master to the
-    precision of its CSV (6 decimals: |printed - true| <= 0.5e-6, plus one rounding of the
-    double).  It applies one parameter set, named on the command line; as a user would, the
-    copy given to it names the three .ssv sets alike (``name="ariane4"``, valid SSP 1.0 and 2.0)
-    so that ``--parameterSet ariane4`` applies all of them."""
+    loads libpython; no ``LD_PRELOAD``) runs the archive as it is, ``--parameterSet ariane4``
+    applying the case's three parameter sets (all named after the case), over 600 s, and agrees
+    with our Jacobi master at the precision of its CSV: every value it prints (``%f``, 6
+    decimals) is our double printed the same way."""
+    import csv
     import importlib.util
     import shutil as sh
     missing = _ecos_missing()
@@ -220,39 +344,29 @@ def test_ecos_command_line_a_cpp_host_runs_the_ssp(tmp_path):
     exe = tmp_path / "ecos"
     sh.copy(Path(spec.submodule_search_locations[0]) / "binaries" / "ecos", exe)
     exe.chmod(0o755)                                        # the wheel does not keep the x bit
-    ssp = tmp_path / "ariane4_one_set.ssp"
-    with zipfile.ZipFile(ARIANE4) as src, zipfile.ZipFile(ssp, "w", zipfile.ZIP_DEFLATED) as dst:
-        for item in src.infolist():
-            data = src.read(item)
-            if item.filename.endswith(".ssv"):
-                text = data.decode()
-                for comp in ("controller", "target", "chaser"):
-                    text = text.replace(f'version="1.0" name="{comp}"', 'version="1.0" name="ariane4"')
-                assert 'name="ariane4"' in text, item.filename
-                data = text.encode()
-            dst.writestr(item, data)
-    stop = 60.0
     env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "FMU_LIBPYTHON")}
-    proc = subprocess.run([str(exe), "simulate", "--path", str(ssp), "--stopTime", repr(stop), "--stepSize", "1",
-                           "--parameterSet", "ariane4", "-l", "warn"], capture_output=True, text=True,
-                          cwd=tmp_path, env=env, timeout=120)
+    proc = subprocess.run([str(exe), "simulate", "--path", str(ARIANE4), "--stopTime", repr(STOP_TIME),
+                           "--stepSize", "1", "--parameterSet", "ariane4", "-l", "warn"], capture_output=True,
+                          text=True, cwd=tmp_path, env=env, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    import csv
-    with open(tmp_path / "ariane4_one_set.csv") as f:
-        rows = list(csv.reader(f))
-    header = [h.strip().split("[")[0].replace("::", ".") for h in rows[0]]
-    table = np.array([[float(x) for x in row] for row in rows[1:]])
-    ours = run_isolated("ours-jacobi", ARIANE4, OUTPUTS, stop)
-    times = table[:, header.index("time")]
-    np.testing.assert_array_equal(times, np.arange(0.0, stop + 1.0))
-    # every .ssv value is in ecos's record of the parameters (pointing_law = 2 is not the default)
+    (result,) = tmp_path.glob("*.csv")
+    with open(result) as f:
+        rows = [[x.strip() for x in row] for row in csv.reader(f)]
+    header = [h.split("[")[0].replace("::", ".") for h in rows[0]]
+    table = rows[1:]                                        # strings, as printed ("%f")
+    ours = run_isolated("ours-jacobi", ARIANE4, OUTPUTS, STOP_TIME)
+    col = header.index
+    assert [float(r[col("time")]) for r in table] == list(np.arange(0.0, STOP_TIME + 1.0))
+    # every .ssv value is in ecos's record of the parameters, as the file gives it (printed
+    # with 6 decimals); pointing_law = 2 is not the FMU's default
     from tools.engines import read_ssp
     for comp in read_ssp(ARIANE4, tmp_path / "read").components.values():
         for var, value in comp.parameters.items():
-            got = table[0, header.index(f"{comp.name}.{var}")]
-            assert abs(got - value) <= 0.5e-6 + 4 * np.finfo(float).eps * abs(value), f"{comp.name}.{var}"
-    assert table[-1, header.index("controller.pointing_law")] == 2
+            expected = str(value) if isinstance(value, int) else f"{value:.6f}"     # Integer: as is
+            assert table[0][col(f"{comp.name}.{var}")] == expected, f"{comp.name}.{var}"
+    assert table[-1][col("controller.pointing_law")] == "2"
+    # the outputs after each step: our Jacobi doubles printed as ecos prints them, equal
+    # character for character (glibc's and Python's conversions are both correctly rounded)
     for name in OUTPUTS:
-        ecos = table[1:, header.index(name)]
-        tol = 0.5e-6 + 4 * np.finfo(float).eps * np.abs(ours.values[name])
-        assert np.all(np.abs(ecos - ours.values[name]) <= tol), name
+        printed = [r[col(name)] for r in table[1:]]
+        assert printed == [f"{v:.6f}" for v in ours.values[name]], name

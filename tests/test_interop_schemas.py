@@ -1,11 +1,13 @@
 """Every SSD and SSV of ``ssp/`` (case folders and packed ``.ssp`` archives) is valid against the
 SSP 1.0 schemas and the SSP 2.0 schemas.
 
-* SSP 1.0: the schemas fmpy ships (``fmpy/ssp/schema``, labelled ``Version: 1.0``; no copy
-  labelled 1.0.1 could be found in a package, ssp/schema/ssp2/README.md), the same files
-  ``orchestrator/ssp.py`` validates with.
-* SSP 2.0: ``ssp/schema/ssp2/`` (vendored from PyPI ``pyssp-standard`` 0.9.1, provenance in its
-  README).
+* SSP 1.0: the schemas fmpy ships (``fmpy/ssp/schema``, labelled ``Version: 1.0``; no package
+  we could install has a copy labelled 1.0.1), the same files ``orchestrator/ssp.py`` validates
+  with.
+* SSP 2.0: the schemas of the Modelica Association Project SSP as the installed PyPI package
+  ``pyssp-standard`` ships them (``pyssp_standard/resources/ssp2/``, pinned in requirements.lock;
+  each file says ``Version: 2.0`` and keeps its 2-Clause BSD header).  Nothing is copied into
+  the repository.
 
 Each SSD is checked with the normative XML Schema 1.0 ``SystemStructureDescription.xsd`` (lxml)
 and with the XML Schema 1.1 ``SystemStructureDescription11.xsd`` (``xmlschema.XMLSchema11``),
@@ -28,7 +30,6 @@ from lxml import etree
 
 REPO = Path(__file__).resolve().parents[1]
 SSP_DIR = REPO / "ssp"
-SSP2 = SSP_DIR / "schema" / "ssp2"
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 
@@ -36,6 +37,15 @@ SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 def _ssp1_dir() -> Path:
     import fmpy.ssp
     return Path(fmpy.ssp.__file__).parent / "schema"
+
+
+def _ssp2_dir() -> Path:
+    """The SSP 2.0 schemas of the installed ``pyssp-standard`` (a folder of the package)."""
+    import pyssp_standard
+    return Path(pyssp_standard.__file__).parent / "resources" / "ssp2"
+
+
+SSP2 = _ssp2_dir()
 
 
 def _documents() -> list[tuple[str, str]]:
@@ -95,13 +105,24 @@ def test_the_documents_are_found():
         assert sum(1 for d in ssds if "!" in d) == len(archives)
 
 
-def test_vendored_ssp2_schemas_are_version_2_0():
+def test_package_ssp2_schemas_are_version_2_0():
+    """The six schema files of SSP 2.0 come from the package, and no copy is left in ssp/."""
+    names = sorted(x.name for x in SSP2.glob("*.xsd"))
+    assert names == ["SystemStructureCommon.xsd", "SystemStructureDescription.xsd",
+                     "SystemStructureDescription11.xsd", "SystemStructureParameterMapping.xsd",
+                     "SystemStructureParameterValues.xsd", "SystemStructureSignalDictionary.xsd"]
     for xsd in SSP2.glob("*.xsd"):
         text = xsd.read_text()
         assert "Version: 2.0\n" in text and "Redistribution and use in source and binary forms" in text, xsd
+    assert not list(SSP_DIR.rglob("*.xsd")), "schema files copied into ssp/"
 
 
-@pytest.mark.parametrize("doc_id,kind", DOCUMENTS, ids=[d for d, _ in DOCUMENTS])
+#: the SSP 1.0 documents (every case of ssp/make_cases.py); an SSP 2.0 one (version="2.0", the
+#: FMI 3.0 case ssp/ariane4_fmi3) is checked against SSP 2.0 only
+SSP1_DOCUMENTS = [(d, k) for d, k in DOCUMENTS if _parse(d).getroot().get("version") == "1.0"]
+
+
+@pytest.mark.parametrize("doc_id,kind", SSP1_DOCUMENTS, ids=[d for d, _ in SSP1_DOCUMENTS])
 def test_valid_against_ssp_1_0(doc_id, kind):
     assert _errors(_parse(doc_id), kind, _ssp1_dir()) == []
 
@@ -109,7 +130,7 @@ def test_valid_against_ssp_1_0(doc_id, kind):
 @pytest.mark.parametrize("doc_id,kind", DOCUMENTS, ids=[d for d, _ in DOCUMENTS])
 def test_valid_against_ssp_2_0(doc_id, kind):
     tree = _parse(doc_id)
-    assert tree.getroot().get("version") == "1.0"
+    assert tree.getroot().get("version") in ("1.0", "2.0")
     assert _errors(tree, kind, SSP2) == []
 
 

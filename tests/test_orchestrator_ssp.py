@@ -353,16 +353,29 @@ def test_bad_container(tmp_path, content, message):
 
 
 # ------------------------------------------------- connections from parameters: set once, held
-def test_parameter_sources_are_transferred_once_and_held():
-    """In ssp/ariane4.ssp twelve connections start at calculated parameters of the chaser (coil
-    radius, ampere-turns, mass, inertia: variability fixed).  The master transfers them during
-    initialisation only (FMI 2.0: an input keeps its value until it is set again); after steps,
-    every such input of the controller and the target still equals its source, read from the
-    FMUs themselves, and the per-step transfers leave them out."""
+def test_parameter_sources_are_transferred_once_and_held(tmp_path):
+    """Connections may start at parameters (variability fixed): in a copy of ssp/ariane4 whose
+    chaser feeds its mass, inertia and coil radius to the controller and the target from its
+    parameters (eight connections; the case itself connects outputs only).  The master
+    transfers them during initialisation only (FMI 2.0: an input keeps its value until it is set
+    again); after steps, every such input of the controller and the target still equals its
+    source, read from the FMUs themselves, and the per-step transfers leave them out."""
+    import zipfile
     ssp = Path(__file__).resolve().parents[1] / "ssp" / "ariane4.ssp"
     if not ssp.is_file():
         pytest.skip("ssp/ariane4.ssp not built (make ssp)")
-    s = load(ssp)
+    with zipfile.ZipFile(ssp) as z:
+        z.extractall(tmp_path)
+    ssd = tmp_path / "SystemStructure.ssd"
+    text = ssd.read_text()
+    pairs = [("mass_out_kg", "mass_kg", "kg"), ("coil_loop_radius_m", "coil_radius_m", "m")] + [
+        (f"inertia_out_C_{c}", f"inertia_C_{c}", "kg.m2") for c in ("xx", "yy", "zz", "xy", "xz", "yz")]
+    for out, param, unit in pairs:
+        text = text.replace(f'startElement="chaser" startConnector="{out}"', f'startElement="chaser" startConnector="{param}"')
+        text = text.replace(f'<ssd:Connector name="{out}" kind="output"><ssc:Real unit="{unit}"/></ssd:Connector>',
+                            f'<ssd:Connector name="{param}" kind="parameter"><ssc:Real unit="{unit}"/></ssd:Connector>')
+    ssd.write_text(text)
+    s = load(tmp_path)
     master = Master(s, step_size=s.step_size, start_time=s.start_time)
     try:
         master.initialize(stop_time=s.stop_time)
@@ -370,7 +383,7 @@ def test_parameter_sources_are_transferred_once_and_held():
             master.do_step()
         fixed = [c for c in s.connections
                  if master.slaves[c.start_element].vars[c.start_connector].variability == "fixed"]
-        assert len(fixed) == 12
+        assert len(fixed) == 8
         for c in fixed:
             src, dst = master.slaves[c.start_element], master.slaves[c.end_element]
             value = src.fmu.getReal([src.vr(c.start_connector)])[0]

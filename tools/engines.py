@@ -16,33 +16,26 @@ ENGINE is one of ``libcosim`` (Open Simulation Platform, PyPI ``libcosimpy``), `
 ``run_isolated`` runs the engine in a fresh Python process (recommended: every engine then has
 its own copy of the FMUs' Python interpreter state, see below); ``run`` runs it in this one.
 
-Every engine reads the same SSP archive.  Where an engine does not apply part of SSP, the adapter
-does what a user of that engine would do, and says so in :data:`WORKAROUNDS`:
+Every engine reads the same SSP archive, unchanged, through its ordinary API.  Our SSPs have a
+shape every engine here runs (``ssp/make_cases.py``): every connection goes from an output to an
+input, and every parameter set of a case is named after the case.
 
-* **libcosim** (``CosimExecution.from_ssp_file``) applies the SSD's component parameter bindings
-  (.ssv) and connections, but connects only ``output`` -> ``input``: it refuses the SSD
-  (``Cannot find variable ... causality output``) when a connection starts at a
-  ``calculatedParameter`` (our chaser publishes its mass, inertia, coil axis, ampere-turns and
-  loop radius that way).  Those values are constants fixed at initialisation, so the adapter
-  drops those connections from a copy of the SSD, runs one throw-away libcosim execution for one
-  step to read the values, and gives them to the receiving inputs as initial values
-  (``real_initial_value``) of the real execution.  Times are integer nanoseconds.  An FMU that
-  returns fmi2Error in initialisation makes libcosim throw from a worker thread: the process
+* **libcosim** (``CosimExecution.from_ssp_file``) loads the archive as it is and applies the
+  component parameter bindings (.ssv) and connections.  Times are integer nanoseconds.  An FMU
+  that returns fmi2Error in initialisation makes libcosim throw from a worker thread: the process
   aborts (``terminate called after throwing an instance of 'cosim::error'``).
-* **ecos** (``EcosSimulation(ssp_path=...)``) reads the parameter sets of the SSD but applies one
-  of them only when ``init(parameter_set=NAME)`` names it; each of our components binds its own
-  set (``controller``, ``target``, ``chaser``), so at most one would be applied.  The adapter
-  reads the .ssv files itself and sets every value explicitly (``set_real("target::mass_kg",
-  ...)``) before ``init()``.  Connections from calculated parameters work.  ecos goes on after
-  an FMU returned fmi2Error (in initialisation or a step): the adapter reads our FMUs'
-  ``fmi_status`` after the run and raises.
-* **fmpy.ssp.simulate_ssp** ignores parameter bindings: the adapter passes the .ssv values as its
-  ``parameter_set`` argument (names ``component.variable``).  It starts every connection at 0.0
-  (our controller then refuses a chaser mass of 0 kg), reads only ``output`` connectors after a
-  step (a ``calculatedParameter`` connection would stay 0) and labels each result row with the
-  time at the *start* of the step whose results it holds.  The adapter wraps fmpy's ``do_step``
-  so that before the first step every connection (both ends) takes the initial value of its
-  start connector, and shifts the times by one step.
+* **ecos** (``EcosSimulation(ssp_path=...)``) applies the parameter sets named in
+  ``init(parameter_set=NAME)``: the case's name (the SSD's ``name``) applies all of them.  ecos
+  goes on after an FMU returned fmi2Error (in initialisation or a step): the adapter reads our
+  FMUs' ``fmi_status`` after the run and raises.
+* **fmpy.ssp.simulate_ssp** ignores parameter bindings: the adapter passes the .ssv values as
+  its ``parameter_set`` argument (names ``component.variable``), as a user would.  It starts
+  every connection at 0.0 and sets the inputs to those zeros at the first step (a zero
+  quaternion, a chaser mass of 0 kg: our FMUs refuse them there, fmi2Error), and labels each
+  result row with the time at the *start* of the step whose results it holds.  This is the one
+  adapter left (:data:`WORKAROUNDS`): it wraps fmpy's ``do_step`` so that before the first step
+  every connection takes the initial value of its start connector, and shifts the times by one
+  step.
 
 After the run each adapter reads back every parameter of the .ssv files from the engine and
 compares it with the file (:attr:`Run.parameters_checked`): a parameter an engine did not apply
@@ -78,10 +71,8 @@ ENGINES = ("libcosim", "ecos", "fmpy-ssp", "ours-jacobi", "ours-gauss-seidel")
 SCHEME = {"libcosim": "Jacobi", "ecos": "Jacobi", "fmpy-ssp": "Jacobi",
           "ours-jacobi": "Jacobi", "ours-gauss-seidel": "Gauss-Seidel"}
 WORKAROUNDS = {
-    "libcosim": "connections from calculatedParameters refused: dropped, values read from a "
-                "throw-away execution and set as initial values of the inputs; times in ns",
-    "ecos": "parameter sets applied only by name (one set per init): .ssv values set "
-            "explicitly before init",
+    "libcosim": "none",
+    "ecos": "none (init(parameter_set=<case>))",
     "fmpy-ssp": "parameter bindings ignored: .ssv values passed as parameter_set; connections "
                 "start at 0: set from the initial outputs before the first step; row times "
                 "shifted by one step",
@@ -113,17 +104,13 @@ class Component:
 
 @dataclass
 class Ssp:
+    name: str                                    # the SSD's name: the case, its parameter sets' name
     archive: Path                                # what was given (.ssp archive or folder)
     folder: Path                                 # folder holding SystemStructure.ssd
     components: dict[str, Component]
     connections: list[tuple[str, str, str, str]]  # (start element, connector, end element, connector)
     step_size: float | None                      # OSP FixedStepAlgorithm baseStepSize
     start_time: float
-
-    def calculated_connections(self):
-        """Connections that start at a calculatedParameter."""
-        return [c for c in self.connections
-                if self.components[c[0]].kinds.get(c[1]) == "calculatedParameter"]
 
 
 _VALUE_TYPES = {"Real": float, "Integer": int, "Boolean": lambda s: s.strip() in ("true", "1"),
@@ -207,7 +194,7 @@ def read_ssp(path: str | os.PathLike, work_dir: str | os.PathLike) -> Ssp:
     step = doc.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/"
                     "osp:FixedStepAlgorithm", _NS)
     experiment = doc.find("ssd:DefaultExperiment", _NS)
-    return Ssp(path, folder, components, connections,
+    return Ssp(doc.get("name"), path, folder, components, connections,
                None if step is None else float(step.get("baseStepSize")),
                0.0 if experiment is None else float(experiment.get("startTime", 0.0)))
 
@@ -215,17 +202,17 @@ def read_ssp(path: str | os.PathLike, work_dir: str | os.PathLike) -> Ssp:
 # --- one session per engine: step(n), read(names) --------------------------------------------
 
 class _Libcosim:
-    """One libcosim execution of the SSD folder ``folder``, fixed step ``ns`` nanoseconds; with
-    ``observe`` a last-value observer to read values from (none when benchmarking)."""
+    """One libcosim execution of the SSP ``path`` (archive or folder, as it is), fixed step
+    ``ns`` nanoseconds; with ``observe`` a last-value observer to read values from."""
 
-    def __init__(self, folder: Path, ns: int, observe: bool = True):
+    def __init__(self, path: Path, ns: int, observe: bool = True):
         from libcosimpy._internal import get_last_error_message
         from libcosimpy.CosimExecution import CosimExecution
         from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
         from libcosimpy.CosimObserver import CosimObserver
         log_output_level(CosimLogLevel.ERROR)
         try:
-            self.ex = CosimExecution.from_ssp_file(str(folder), step_size=ns)
+            self.ex = CosimExecution.from_ssp_file(str(path), step_size=ns)
         except AssertionError:
             raise EngineError(f"libcosim refused the SSP: {get_last_error_message()}") from None
         self.index = {s.name.decode(): s.index for s in self.ex.slave_infos()}
@@ -234,11 +221,6 @@ class _Libcosim:
         if observe:
             self.obs = CosimObserver.create_last_value()
             self.ex.add_observer(self.obs)
-
-    def set_initial(self, name: str, value: float) -> None:
-        comp, _, var = name.partition(".")
-        if not self.ex.real_initial_value(self.index[comp], self.vars[comp][var].reference, value):
-            raise EngineError(f"libcosim: cannot set the initial value of {name}")
 
     def step(self, n: int = 1) -> None:
         if not self.ex.step(n):
@@ -263,35 +245,7 @@ def _open_libcosim(ssp: Ssp, step_size: float, observe: bool = True) -> _Libcosi
     ns = round(step_size * 1e9)                  # libcosim counts time in integer nanoseconds
     if abs(ns * 1e-9 - step_size) > 1e-12 * step_size:
         raise EngineError(f"libcosim: step {step_size} s is not a whole number of nanoseconds")
-    # libcosim connects only outputs to inputs: drop the connections that start at a
-    # calculatedParameter from (our copy of) the SSD and give their end inputs the value instead
-    dropped = ssp.calculated_connections()
-    for prefix, uri in _NS.items():
-        ET.register_namespace(prefix, uri)
-    ssd_file = ssp.folder / "SystemStructure.ssd"
-    tree = ET.parse(ssd_file)
-    for prefix, uri in _namespaces(ssd_file).items():   # keep the annotations' prefixes
-        ET.register_namespace(prefix, uri)
-    conns = tree.getroot().find("ssd:System/ssd:Connections", _NS)
-    for c in list(conns):
-        if (c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector")) in dropped:
-            conns.remove(c)
-    tree.write(ssd_file, xml_declaration=True, encoding="UTF-8")
-    values = {}
-    if dropped:     # the values are fixed at initialisation: read them from a throw-away execution
-        probe = _Libcosim(ssp.folder, ns)
-        probe.step()
-        values = {f"{se}.{sc}": v for (se, sc, _, _), v in
-                  zip(dropped, probe.read([f"{c[0]}.{c[1]}" for c in dropped]))}
-        probe.close()
-    session = _Libcosim(ssp.folder, ns, observe)
-    for se, sc, ee, ec in dropped:
-        session.set_initial(f"{ee}.{ec}", values[f"{se}.{sc}"])
-    return session
-
-
-def _namespaces(xml_file: Path) -> dict[str, str]:
-    return {prefix: uri for _, (prefix, uri) in ET.iterparse(xml_file, events=["start-ns"])}
+    return _Libcosim(ssp.archive, ns, observe)
 
 
 class _Ecos:
@@ -302,18 +256,10 @@ class _Ecos:
             self.sim = EcosSimulation(ssp_path=str(ssp.archive), step_size=step_size)
         except Exception as exc:
             raise EngineError(f"ecos refused the SSP: {exc}") from None
-        # ecos applies a parameter set only when init() names it: set every .ssv value instead
-        for comp in ssp.components.values():
-            for name, value in comp.parameters.items():
-                self._set(f"{comp.name}::{name}", value)
-        if not self.sim.init(start_time=ssp.start_time):
+        # the parameter sets are named after the case: naming it applies them all
+        if not self.sim.init(start_time=ssp.start_time, parameter_set=ssp.name):
             raise EngineError(f"ecos: init failed: {EcosLib.get_last_error()}")
         self.types = {f"{c.name}.{v}": t for c in ssp.components.values() for v, t in c.types.items()}
-
-    def _set(self, ident, value):
-        setter = {bool: self.sim.set_bool, int: self.sim.set_integer,
-                  float: self.sim.set_real, str: self.sim.set_string}[type(value)]
-        setter(ident, value)
 
     def step(self, n: int = 1) -> None:
         self.sim.step(n)
@@ -391,7 +337,7 @@ def _fmpy_ssp(ssp: Ssp, step_size: float, stop_time: float, on_first_step=None):
 
     def do_step(component, t, h):
         if "t0" not in seen:
-            for a, b in seen["connections"]:      # both ends: fmpy never re-reads calculated parameters
+            for a, b in seen["connections"]:      # both ends: fmpy sets the inputs from b
                 a.value = b.value = fs.get_value(a.parent, a.name)
             if on_first_step is not None:
                 on_first_step({c.name: c for c in fs.find_components(component.parent)})

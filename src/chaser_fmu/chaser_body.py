@@ -72,14 +72,16 @@ class ChaserBody(FmuSlave):
         vec("coil_velocity_N", "output", (0.0, 0.0, 0.0), "m/s", "velocity of the coil centre, ECI")
         vec("coil_axis_N", "output", (1.0, 0.0, 0.0), "1", "coil axis (unit vector), ECI")
         vec("coil_moment_N", "output", (0.0, 0.0, 0.0), "A.m2", "coil magnetic moment N I pi a^2 axis, ECI")
-        # fixed after initialization (calculated parameters): a master transfers them once
-        add("coil_ampere_turns_A", "calculatedParameter", 0.0, "A", "ampere-turns N I of the coil")
-        add("coil_loop_radius_m", "calculatedParameter", 1.65, "m", "coil radius a (for the target's field model)")
-        add("mass_out_kg", "calculatedParameter", 1402.0, "kg", "chaser mass (for the controller)")
+        # what the target's field model and the controller need of the chaser: outputs (a coil
+        # current or a chaser mass can change over a run; here they keep their initial values),
+        # so that every connection goes from an output to an input (docs/fmu_interface.md)
+        add("coil_ampere_turns_A", "output", 0.0, "A", "ampere-turns N I of the coil")
+        add("coil_loop_radius_m", "output", 1.65, "m", "coil radius a (for the target's field model)")
+        add("mass_out_kg", "output", 1402.0, "kg", "chaser mass (for the controller)")
         for c in INERTIA_NAMES:
-            add(f"inertia_out_C_{c}", "calculatedParameter", 0.0, "kg.m2",
+            add(f"inertia_out_C_{c}", "output", 0.0, "kg.m2",
                 f"chaser inertia, body axes C, component {c} (for the controller)")
-        vec("coil_axis_out_C", "calculatedParameter", (1.0, 0.0, 0.0), "1",
+        vec("coil_axis_out_C", "output", (1.0, 0.0, 0.0), "1",
             "coil axis (unit vector), body axes C (for the controller)")
         add("a_m", "output", 0.0, "m", "osculating semi-major axis (0 when mu = 0)")
         add("e", "output", 0.0, "1", "osculating eccentricity (0 when mu = 0)")

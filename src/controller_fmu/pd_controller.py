@@ -11,7 +11,8 @@ Timing.  ``doStep(t, h)`` reads the inputs (the state sensed at ``t``), calls
 the state sensed at ``t``.  A Gauss-Seidel master that steps the controller before the chaser
 applies the maneuvers in the same macro step; a Jacobi master adds one step ``h`` of delay.
 Before the first ``doStep`` the maneuver outputs are zero and the error outputs are computed
-from the initial inputs.
+from the initial inputs when these are valid (zero otherwise: an engine may leave the inputs of a
+loop unset or at zero until the first ``doStep``, where they are checked).
 
 State.  ``fmi2GetFMUstate``/``SetFMUstate``/serialisation carry, besides every FMI variable,
 ``Controller.get_state()`` (delay line, random generator, Delta-V sums, step bookkeeping) and the
@@ -207,16 +208,22 @@ class PdController(FmuSlave):
 
     # ------------------------------------------------------------------ FmuSlave hooks
     def validate(self):
-        """Cross-variable checks: unit coil axis and quaternions, positive definite inertia,
-        and the core's parameter combinations (messages name the FMI variables).
+        """The core's parameter combinations (e.g. desired_angle_rad = 0 with pointing_law 2),
+        checked with the start values of the chaser inputs; messages name the FMI variables.
 
-        The base class calls this at initialization and whenever a parameter changed; the
-        per-step input check calls it only when mass, inertia or coil axis changed
-        (:meth:`_check_inputs`)."""
-        message = self._quaternion_message()
-        if message:
-            return message
-        key = self._chaser_key()
+        The base class calls this at initialization and whenever a parameter changed.  The
+        inputs (quaternions, chaser mass, inertia, coil axis) are checked where they are used,
+        before each doStep that follows a change (:meth:`_check_inputs`): an engine may leave
+        them unset or at zero until the first doStep."""
+        try:
+            self._params(self._nominal_key).validate()
+        except ValueError as exc:
+            return f"parameter {exc}"
+        return None
+
+    def _chaser_message(self, key):
+        """Error message if the chaser inputs ``key`` (mass, inertia, coil axis) are not valid
+        together: unit coil axis, positive mass, positive definite inertia."""
         ax, ay, az = key[7:]
         n = sqrt(ax * ax + ay * ay + az * az)
         if not abs(n - 1.0) <= UNIT_NORM_TOL:
@@ -233,8 +240,16 @@ class PdController(FmuSlave):
             if text.startswith("mass_kg"):
                 return f"input chaser_{text}"
             return f"parameter {text}"
-        self._valid_key = key
         return None
+
+    def _inputs_quietly_valid(self, key):
+        """Every input finite and in range, the chaser inputs and quaternions valid (no log)."""
+        for attribute in self._all_input_attributes:
+            value = getattr(self, attribute)
+            check = self._checks[attribute][3]
+            if not all(map(check.contains, value if isinstance(value, list) else [value])):
+                return False
+        return self._chaser_message(key) is None and self._quaternion_message() is None
 
     def _quaternion_message(self):
         """Error message if q_TN or q_CN is not a unit quaternion (|q| within the tolerance)."""
@@ -249,9 +264,17 @@ class PdController(FmuSlave):
         return None
 
     def initialize(self):
-        self._build(self._chaser_key())
-        self._inputs_dirty = False          # all inputs were checked at exitInitializationMode
-        self._set_errors_at_init()
+        """Build the core controller when the inputs are already valid (a master that
+        propagates the initial outputs in Initialization Mode): the error outputs then describe
+        the initial state.  Otherwise (inputs unset or zero, as some engines leave a loop until
+        the first doStep) the core is built at the first doStep, from the inputs it gets."""
+        self._controller = self._built_key = self._valid_key = None
+        self._inputs_dirty = True           # the inputs are checked before the first doStep
+        key = self._chaser_key()
+        if self._inputs_quietly_valid(key):
+            self._build(key)
+            self._valid_key = key
+            self._set_errors_at_init()
 
     def _set_errors_at_init(self):
         """Error outputs from the initial inputs (no state change); maneuvers stay zero."""
@@ -287,14 +310,20 @@ class PdController(FmuSlave):
         """
         key = self._chaser_key()
         if key != self._valid_key:
-            if not self._check(self._chaser_attributes):   # ranges, then validate()
+            if not self._check(self._chaser_attributes, validate=False):   # ranges
                 return False
-        else:
-            message = self._quaternion_message()
+            message = self._chaser_message(key)
             if message:
                 self.fail(message)
                 return False
-        if key != self._built_key:
+            self._valid_key = key
+        message = self._quaternion_message()
+        if message:
+            self.fail(message)
+            return False
+        if self._controller is None:        # inputs not valid at initialization: build now
+            self._build(key)
+        elif key != self._built_key:
             self._build(key, self._controller.get_state())
         self._inputs_dirty = False
         return True
@@ -330,6 +359,8 @@ class PdController(FmuSlave):
         Value transfer itself is fmu_common's table-based get_real/set_real."""
         self._chaser_attributes = ("chaser_mass_kg",) + tuple(
             f"chaser_inertia_C_{e}" for e in _INERTIA) + ("coil_axis_C",)
+        self._all_input_attributes = tuple(a for a, e in self._checks.items() if e[0] == "input")
+        self._nominal_key = self._chaser_key()     # the start values: valid together
 
     # ------------------------------------------------------------------ FMU state
     def get_model_state(self):

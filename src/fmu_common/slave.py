@@ -222,6 +222,7 @@ class FmuSlave(Fmi2Slave):
         self._pending_ranges: list = []                          # (attribute, Range) of inputs set
         self._lazy_stale = True                                  # lazy outputs need a refresh
         self._lazy_vrs: set = set()
+        self._initialized = False                                # exitInitializationMode passed
         resources = self.resources or ""
         self._status_shim = (sys.platform.startswith("linux")
                              and os.path.isfile(os.path.join(resources, SHIM_MARKER)))
@@ -432,6 +433,7 @@ class FmuSlave(Fmi2Slave):
         self._dirty.clear()
         if self._check(self._checks):
             self._guarded("initialize", self.initialize)
+        self._initialized = self.fmi_status < FMI_ERROR
         self._raise_without_shim()
 
     def _quietly_valid(self) -> bool:
@@ -703,6 +705,8 @@ class FmuSlave(Fmi2Slave):
             return self._in_ranges(pending)
         self._inputs_unchecked = self._nonfinite_input = False
         self._pending_ranges = []
+        if self._vr_get is None:             # no get/set yet (a doStep right after initialization)
+            self._build_vr_tables()
         d = self.__dict__
         total = 0.0
         for a in self._scalar_inputs:
@@ -725,9 +729,12 @@ class FmuSlave(Fmi2Slave):
 
     def _get_fmu_state(self) -> dict:
         state = {var.name: var.getter() for var in self.vars.values()}
+        # before initialization there is no model to save (a model left by an earlier run of
+        # this instance is stale: exitInitializationMode builds the model anew)
         state["__fmu_common__"] = {
             "time": self.time, "start_time": self.start_time, "stop_time": self.stop_time,
-            "error_reported": self._error_reported_in_step, "model": self.get_model_state(),
+            "error_reported": self._error_reported_in_step, "initialized": self._initialized,
+            "model": self.get_model_state() if self._initialized else None,
         }
         return state
 
@@ -741,7 +748,9 @@ class FmuSlave(Fmi2Slave):
         self.start_time = common["start_time"]
         self.stop_time = common["stop_time"]
         self._error_reported_in_step = common["error_reported"]
-        self._guarded("set_model_state", self.set_model_state, common["model"])
+        self._initialized = common.get("initialized", True)
+        if self._initialized:
+            self._guarded("set_model_state", self.set_model_state, common["model"])
 
     # ------------------------------------------------------------------ internals
     def _declare_checks(self, attribute, causality, var_names, unit, description, check):

@@ -128,9 +128,7 @@ class TargetBody(FmuSlave):
         nq = math.sqrt(sum(c * c for c in q))
         if abs(nq - 1.0) > 1e-6:
             return f"q0_TN must be a unit quaternion (|q| = 1 within 1e-6), got |q| = {nq:.9g}"
-        if norm(self.coil_axis_N) == 0.0:
-            return "coil_axis_N must be a non-zero vector, got (0, 0, 0)"
-        return None
+        return None         # the inputs (coil_axis_N ...) are checked at doStep, where they are used
 
     def _build_model(self, state):
         model = TargetModel(self.mass_kg, symmetric_tensor(self, "inertia_T"), symmetric_tensor(self, "tensor_T"),
@@ -153,7 +151,8 @@ class TargetBody(FmuSlave):
         m = self.model
         a = self.coil_axis_N
         if a[0] == 0.0 and a[1] == 0.0 and a[2] == 0.0:
-            raise ValueError("input coil_axis_N must be a non-zero vector, got (0, 0, 0)")
+            self.fail(f"input coil_axis_N must be a non-zero vector [1] (ECI), got ({a[0]!r}, {a[1]!r}, {a[2]!r})")
+            return False
         m.set_coil(self.coil_centre_N, self.coil_velocity_N, self.coil_axis_N, self.coil_ampere_turns_A,
                    self.coil_loop_radius_m, self.omega_CN_N)
         m.step(current_time, step_size)
