@@ -11,9 +11,11 @@ What :class:`FmuSlave` adds to ``pythonfmu.Fmi2Slave``
   :meth:`FmuSlave.add_integer`.  Units and ranges end up in modelDescription.xml.
 * A validate-and-error pattern that never raises into pythonfmu.  A Python exception inside a
   pythonfmu 0.7 callback becomes ``fmi2Fatal`` and pythonfmu then releases the Python slave,
-  so the instance is dead.  Instead, every parameter and input is checked (finite, and inside
-  its range) at ``exitInitializationMode`` and, after the host changes it, before the next
-  ``doStep``.  A bad value is logged as ``"<instance>: parameter mass_kg must be > 0 kg, got
+  so the instance is dead.  Instead, every parameter is checked (finite, and inside its range,
+  then :meth:`FmuSlave.validate`) at ``exitInitializationMode`` and, after the host changes it,
+  before the next ``doStep``; every input before the first ``doStep`` and, after the host
+  changes it, before the next one (never at ``exitInitializationMode``: an engine may leave
+  the inputs of a loop unset or at zero there).  A bad value is logged as ``"<instance>: parameter mass_kg must be > 0 kg, got
   -5.0"`` with status error, the slave's ``fmi_status`` variable (value reference 0) becomes 3,
   and ``do_step`` returns False.  The FMU's status shim (``tools/fmi2_shim``) reads
   ``fmi_status`` and returns ``fmi2Error`` to the host.  Without the shim (e.g. the win64
@@ -350,15 +352,19 @@ class FmuSlave(Fmi2Slave):
 
     # ------------------------------------------------------------------ hooks for subclasses
     def initialize(self) -> None:
-        """Called once at exitInitializationMode after all parameters and inputs are valid:
-        set derived quantities and the initial outputs.  May raise ``ValueError``."""
+        """Called at exitInitializationMode after all parameters are valid (and at
+        enterInitializationMode when they already are): set derived quantities and the initial
+        outputs.  The inputs may be unset or invalid here (not checked yet): do not rely on
+        them, or only when they are valid.  May raise ``ValueError``."""
 
     def step(self, current_time: float, step_size: float) -> Optional[bool]:
         """Advance from ``current_time`` by ``step_size``; return False to discard the step."""
         raise NotImplementedError
 
     def validate(self) -> Optional[str]:
-        """Extra consistency check across variables; return an error message or None."""
+        """Extra consistency check across parameters (at initialisation and after a parameter
+        changed); return an error message or None.  Cross-input conditions belong in
+        :meth:`step`, where the inputs are used."""
         return None
 
     def get_model_state(self) -> dict:
@@ -429,16 +435,25 @@ class FmuSlave(Fmi2Slave):
                 pass
 
     def exit_initialization_mode(self):
+        # Parameters are checked here; inputs are not: an engine may leave an input that comes
+        # from a loop unset, or at zero, until the first doStep (a container FMU, fmpy.ssp).
+        # Every input is checked (finite, range) before the first doStep instead, where it is
+        # used, and the subclass checks its cross-input conditions there.
         self._lazy_stale = True
         self._dirty.clear()
-        if self._check(self._checks):
+        if self._check(self._parameter_attributes()):
             self._guarded("initialize", self.initialize)
+        self._inputs_set = self._inputs_unchecked = True
         self._initialized = self.fmi_status < FMI_ERROR
         self._raise_without_shim()
 
+    def _parameter_attributes(self) -> list:
+        return [a for a, entry in self._checks.items() if entry[0] == "parameter"]
+
     def _quietly_valid(self) -> bool:
-        """Parameters and inputs in range and :meth:`validate` passes, without logging."""
-        for attribute, (kind, var_names, unit, check) in self._checks.items():
+        """Parameters in range and :meth:`validate` passes, without logging."""
+        for attribute in self._parameter_attributes():
+            kind, var_names, unit, check = self._checks[attribute]
             value = getattr(self, attribute)
             for v in (value if isinstance(value, list) else [value]):
                 if not check.contains(v):
