@@ -380,3 +380,24 @@ def test_pythonfmu3_limit_the_start_time_does_not_reach_the_slave(limits_fmu, tm
     assert slave.getFloat64([vr["seen_start_time"]]) == [-1.0]
     slave.terminate()
     slave.freeInstance()
+
+
+def test_ssp2_loader_errors_name_the_document_and_the_problem(tmp_path):
+    """An SSD of version 1.0, and a connection between arrays of different sizes, are refused
+    with an SSPError naming the file and the connection."""
+    from orchestrator.fmi3 import load_ssp2
+    from orchestrator.ssp import SSPError
+    text = (CASE3 / "SystemStructure.ssd").read_text()
+    for name, edit, message in (
+            ("v1", lambda t: t.replace('version="2.0"', 'version="1.0"', 1), "version must be 2.0"),
+            ("idx", lambda t: t.replace('startConnector="coil_centre_N" endElement="target" endConnector="coil_centre_N"',
+                                        'startConnector="coil_centre_N" endElement="target" endConnector="coil_centre_N" '
+                                        'endIndices="1 2"', 1), "different sizes")):
+        folder = tmp_path / name
+        shutil.copytree(CASE3, folder)
+        for fmu in ("TargetBody", "ChaserBody", "PdController"):
+            (folder / "resources" / f"{fmu}.fmu").write_bytes(b"")   # found; not read by the loader
+        (folder / "SystemStructure.ssd").write_text(edit(text))
+        with pytest.raises(SSPError, match=message) as info:
+            load_ssp2(folder)
+        assert "SystemStructure.ssd" in str(info.value)

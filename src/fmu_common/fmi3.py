@@ -46,7 +46,7 @@ from pythonfmu3 import (Dimension, Fmi3Causality, Fmi3Initial, Fmi3Slave, Fmi3Sl
                         Fmi3StepResult, Fmi3Variability, Float64, Int32)
 from pythonfmu3 import String as String3
 
-from .slave import FMI_ERROR, FmuSlave
+from .slave import FMI_ERROR, STATUS_VARIABLE, FmuSlave
 
 __all__ = ["Fmi3Slave", "FmuSlave3", "Float64Var", "Int32Var"]
 
@@ -132,9 +132,13 @@ class FmuSlave3(FmuSlave, Fmi3Slave):
                                         has_event_indicator=has_event_indicator)
 
     def _fmi3_twin(self, var):
+        description = var.description
+        if var.name == STATUS_VARIABLE:        # no status shim in the FMI 3.0 FMUs
+            description = ("status of the slave's last FMI call (0 ok, 2 discard, 3 error; "
+                           "fmi3DoStep returns it)")
         common = dict(causality=_enum3(Fmi3Causality, var.causality),
                       variability=_enum3(Fmi3Variability, var.variability),
-                      initial=_enum3(Fmi3Initial, var.initial), description=var.description,
+                      initial=_enum3(Fmi3Initial, var.initial), description=description,
                       getter=var.getter, setter=var.setter)
         if isinstance(var, Real):
             if var.causality is not None and var.causality.name == "input":
