@@ -78,12 +78,14 @@ def exposed_names() -> list[str]:
 
 
 def coupled_cases(ssp_dir: Path = REPO / "ssp") -> list[str]:
-    """Names of the cases of ``ssp_dir`` whose SSD has the three coupled components."""
+    """Names of the SSP 1.0 cases of ``ssp_dir`` (FMI 2.0 FMUs; the toolbox reads SSP 1.0, not the
+    SSP 2.0 case of the FMI 3.0 FMUs) whose SSD has the three coupled components."""
     ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription"}
     cases = []
     for ssd in sorted(ssp_dir.glob("*/SystemStructure.ssd")):
-        names = {c.get("name") for c in ET.parse(ssd).getroot().iterfind(".//ssd:Component", ns)}
-        if set(COUPLED) <= names:
+        root = ET.parse(ssd).getroot()
+        names = {c.get("name") for c in root.iterfind(".//ssd:Component", ns)}
+        if root.get("version") in ("1.0", "1.0.1") and set(COUPLED) <= names:
             cases.append(ssd.parent.name)
     return cases
 
@@ -109,7 +111,7 @@ def build(archive: str | Path, out: str | Path, step_size: float | None = None,
           exposed=EXPOSED, verbose: bool = False) -> Path:
     """Build the system FMU ``out`` from the SSP ``archive`` (see the module docstring)."""
     sys.path.insert(0, str(REPO))
-    from orchestrator.ssp import load
+    from orchestrator.ssp import SSPError, load
     from fmu_manipulation_toolbox.assembly import Assembly, AssemblyError
     from fmu_manipulation_toolbox.container import FMUContainerError
 
@@ -119,7 +121,10 @@ def build(archive: str | Path, out: str | Path, step_size: float | None = None,
         raise SystemFmuError(f"{archive}: no such SSP archive (make ssp)")
     with tempfile.TemporaryDirectory(prefix=f"system-fmu-{case}-") as tmp:
         tmp = Path(tmp)
-        structure = load(archive, extract_dir=tmp / "extracted")
+        try:
+            structure = load(archive, extract_dir=tmp / "extracted")
+        except SSPError as exc:
+            raise SystemFmuError(str(exc)) from None
         h = step_size or structure.step_size
         if not h:
             raise SystemFmuError(f"{archive}: no step size (OSP FixedStepAlgorithm baseStepSize); give one")
