@@ -10,11 +10,12 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 CASES  := $(patsubst ssp/%/SystemStructure.ssd,%,$(wildcard ssp/*/SystemStructure.ssd))
+FMI3_SOURCES := $(wildcard src/*_fmu/*_fmi3.py src/fmu_common/fmi3.py) tools/build_fmus3.py
 CCORE_SOURCES := $(wildcard src/eddybrake/csrc/*.c src/eddybrake/csrc/*.h orchestrator/csrc/*.c) tools/build_ccore.py
 FMU_SOURCES := $(wildcard src/eddybrake/*.py src/fmu_common/*.py src/*_fmu/*.py tools/fmu_*.py tools/fmi2_shim/*) \
                $(CCORE_SOURCES)
 
-.PHONY: venv ccore test conformance demo fmus ssp system-fmus bench validate clean
+.PHONY: venv ccore test conformance demo fmus fmus3 ssp system-fmus bench validate clean
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -39,6 +40,19 @@ fmus/.built: $(STAMP) build/ccore.built $(FMU_SOURCES)
 
 fmus: fmus/.built
 
+# The FMI 3.0 variants (pythonfmu3; tools/build_fmus3.py, docs/interop.md "FMI 3.0")
+fmus/fmi3/.built: fmus/.built $(FMI3_SOURCES)
+	$(PY) tools/build_fmus3.py --out fmus/fmi3
+	touch $@
+
+fmus3: fmus/fmi3/.built
+
+# the SSP 2.0 case of the FMI 3.0 FMUs, derived from ssp/ariane4 by tools/ssp_fmi3.py
+ssp/ariane4_fmi3/SystemStructure.ssd: ssp/ariane4/SystemStructure.ssd $(wildcard ssp/ariane4/resources/*) tools/ssp_fmi3.py
+	$(PY) tools/ssp_fmi3.py
+
+ssp/ariane4_fmi3.ssp: ssp/ariane4_fmi3/SystemStructure.ssd fmus/fmi3/.built
+	$(PY) tools/pack_ssp.py --fmus fmus/fmi3 ssp/ariane4_fmi3
 
 .SECONDEXPANSION:
 ssp/%.ssp: ssp/%/SystemStructure.ssd $$(wildcard ssp/%/resources/*) fmus/.built
@@ -73,4 +87,4 @@ bench: ssp
 	$(PY) bench/report.py
 
 clean:
-	rm -rf build dist src/eddybrake/_c*.so orchestrator/_gs_step.so fmus/*.fmu fmus/.built fmus/cross-check fmus/systems ssp/*.ssp results
+	rm -rf build dist src/eddybrake/_c*.so orchestrator/_gs_step.so fmus/*.fmu fmus/.built fmus/fmi3 fmus/cross-check fmus/systems ssp/*.ssp results
