@@ -270,6 +270,19 @@ def test_fmus_initialise_with_zero_loop_inputs_and_refuse_them_at_the_first_step
     f.freeInstance()
 
 
+def test_fmpy_ssp_as_is_initialises_and_refuses_its_zero_inputs_at_the_first_step():
+    """fmpy.ssp without the two user steps of tools/engines.py: the FMUs initialise (parameters
+    valid, inputs not checked there), then fmpy feeds 0.0 on every connection at its first step
+    and the controller refuses it (chaser mass 0 kg) with fmi2Error from fmi2DoStep: why a user
+    of fmpy.ssp sets the connections from the initial outputs (docs/interop.md)."""
+    code = ("from fmpy.ssp.simulation import simulate_ssp\n"
+            f"simulate_ssp({str(ARIANE4)!r}, stop_time=3.0, step_size=1.0)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0
+    assert "fmi2DoStep failed with status 3 (error)" in proc.stderr, proc.stderr[-2000:]
+    assert "ExitInitializationMode" not in proc.stderr
+
+
 def _relative_position(res):
     return np.stack([res.values[f"chaser.r_CN_N.{c}"] - res.values[f"target.r_TN_N.{c}"] for c in "xyz"])
 

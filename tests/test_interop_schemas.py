@@ -12,8 +12,9 @@ SSP 1.0 schemas and the SSP 2.0 schemas.
 Each SSD is checked with the normative XML Schema 1.0 ``SystemStructureDescription.xsd`` (lxml)
 and with the XML Schema 1.1 ``SystemStructureDescription11.xsd`` (``xmlschema.XMLSchema11``),
 which also checks SSV/SSM/SSB content embedded in an SSD; each SSV with
-``SystemStructureParameterValues.xsd``.  Our documents say ``version="1.0"``: SSP 2.0 accepts
-them as they are (its version patterns are ``1[.]0`` and ``2[.]0``, so that 1.0 files stay valid
+``SystemStructureParameterValues.xsd``.  The cases of ``ssp/make_cases.py`` say
+``version="1.0"`` and are checked against both; the FMI 3.0 case (``ssp/ariane4_fmi3``,
+``version="2.0"``) against SSP 2.0 only.  SSP 2.0 accepts the 1.0 documents as they are (its version patterns are ``1[.]0`` and ``2[.]0``, so that 1.0 files stay valid
 2.0 files), nothing is refused because of the version; ``test_ssp2_version_rule`` pins that.
 Negative controls show that each validator rejects broken documents.
 """
