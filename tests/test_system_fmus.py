@@ -80,6 +80,9 @@ def test_system_fmu_validates_and_exposes_the_outputs(system_fmu):
     assert md.coSimulation.modelIdentifier == "ariane4"
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]
     assert outputs == exposed_names()
+    unit = {v.name: v.unit for v in md.modelVariables}
+    assert (unit["target.omega_norm_deg_s"], unit["target.omega_TN_T.x"], unit["controller.distance_m"],
+            unit["controller.F_man_N.x"], unit["controller.T_man_C.x"]) == ("deg/s", "rad/s", "m", "N", "N.m")
     assert float(md.defaultExperiment.stepSize) == 1.0
     assert float(md.defaultExperiment.stopTime) == 3000000.0          # the SSD's
     # every .ssv value is a start value of its embedded FMU in container.txt

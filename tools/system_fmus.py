@@ -20,7 +20,9 @@ FMU Manipulation Toolbox (PyPI ``fmu-manipulation-toolbox``, its ``fmucontainer`
 * the outputs of :data:`EXPOSED` as the container's outputs, named ``component.variable``
   (target |omega| and omega, distance, pointing angle, Delta-V, the maneuver force and torque...);
 * the SSD's step (OSP ``FixedStepAlgorithm baseStepSize``) as its internal step and
-  ``DefaultExperiment stepSize``, and the SSD's start and stop times in ``DefaultExperiment``.
+  ``DefaultExperiment stepSize``, and the SSD's start and stop times in ``DefaultExperiment``;
+* the units of the exposed outputs (the embedded variables' units and ``<Unit>`` definitions:
+  the toolbox writes none).
 
 The container steps its FMUs with a Jacobi scheme (its default "parallel" mode, mono-thread: every
 FMU gets the outputs of the others at t, then every FMU steps from t to t + h, then every output
@@ -174,7 +176,7 @@ def build(archive: str | Path, out: str | Path, step_size: float | None = None,
         if errors:
             raise SystemFmuError(f"{archive}: FMU Manipulation Toolbox: " + "; ".join(errors))
         built = work / f"{case}.fmu"
-        _set_default_experiment(built, structure.start_time, structure.stop_time, h)
+        _postprocess_model_description(built, structure, h, exposed)
         out.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(built, out)
 
@@ -188,26 +190,48 @@ def build(archive: str | Path, out: str | Path, step_size: float | None = None,
     return out
 
 
-def _set_default_experiment(fmu: Path, start: float, stop: float | None, step: float) -> None:
-    """The SSD's DefaultExperiment in the container's model description (the toolbox takes the
-    first embedded FMU's); every other entry of the archive is copied unchanged."""
+def _postprocess_model_description(fmu: Path, structure, step: float, exposed) -> None:
+    """Two things the toolbox's model description lacks: the SSD's DefaultExperiment (the
+    toolbox takes the first embedded FMU's) and the units of the exposed outputs (it writes
+    ``<Real/>``): each output gets its embedded variable's unit, and ``UnitDefinitions`` the
+    ``<Unit>`` elements of those units as the embedded FMUs define them.  Every other entry of
+    the archive is copied unchanged."""
+    units, unit_elements = {}, {}
+    for comp, var in exposed:
+        with zipfile.ZipFile(structure.components[comp].fmu_path) as z:
+            md = ET.fromstring(z.read("modelDescription.xml"))
+        for u in md.iterfind("UnitDefinitions/Unit"):
+            unit_elements.setdefault(u.get("name"), u)
+        sv = next(v for v in md.iterfind("ModelVariables/ScalarVariable") if v.get("name") == var)
+        real = sv.find("Real")
+        if real is not None and real.get("unit"):
+            units[f"{comp}.{var}"] = real.get("unit")
     tmp = fmu.with_suffix(".tmp")
     with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
             data = src.read(item)
             if item.filename == "modelDescription.xml":
-                text = data.decode("utf-8")
                 root = ET.fromstring(data)
-                old = root.find("DefaultExperiment")
-                attrs = {"startTime": repr(float(start)), "stepSize": repr(float(step))}
-                if stop is not None:
-                    attrs["stopTime"] = repr(float(stop))
-                new = "<DefaultExperiment " + " ".join(f'{k}="{v}"' for k, v in attrs.items()) + "/>"
-                start_tag = text.index("<DefaultExperiment")
-                end_tag = text.index("/>", start_tag) + 2
-                if old is None or "</DefaultExperiment>" in text:
-                    raise SystemFmuError(f"{fmu}: unexpected DefaultExperiment element")
-                data = (text[:start_tag] + new + text[end_tag:]).encode("utf-8")
+                experiment = root.find("DefaultExperiment")
+                experiment.attrib.clear()
+                experiment.set("startTime", repr(float(structure.start_time)))
+                if structure.stop_time is not None:
+                    experiment.set("stopTime", repr(float(structure.stop_time)))
+                experiment.set("stepSize", repr(float(step)))
+                for sv in root.iterfind("ModelVariables/ScalarVariable"):
+                    if sv.get("causality") == "output" and sv.get("name") in units:
+                        sv.find("Real").set("unit", units[sv.get("name")])
+                if units:
+                    if root.find("UnitDefinitions") is not None:
+                        raise SystemFmuError(f"{fmu}: the toolbox wrote UnitDefinitions: not handled")
+                    definitions = ET.Element("UnitDefinitions")
+                    for name in sorted(set(units.values())):
+                        if name not in unit_elements:
+                            raise SystemFmuError(f"{fmu}: unit '{name}' is not defined by the embedded FMUs")
+                        definitions.append(unit_elements[name])
+                    position = list(root).index(root.find("CoSimulation")) + 1
+                    root.insert(position, definitions)   # FMI 2.0 order: CoSimulation, UnitDefinitions, ...
+                data = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
             dst.writestr(item, data)
     tmp.replace(fmu)
 
