@@ -4,6 +4,7 @@ FMU Manipulation Toolbox (PyPI ``fmu-manipulation-toolbox``, its ``fmucontainer`
 
     python tools/system_fmus.py build [--out fmus/systems] [CASE|ARCHIVE.ssp ...]
     python tools/system_fmus.py run FMU --stop-time 600 [--step 1] [--output NAME ...] [--npz out.npz]
+    python tools/system_fmus.py compare [--stop-time 600] [CASE ...]
 
 ``build`` makes ``fmus/systems/<case>.fmu`` for each case given (default: every coupled case of
 ``ssp/``, those whose SSD has the components ``controller``, ``target`` and ``chaser``) from
@@ -33,6 +34,10 @@ the outputs read after every FMU left its initialization mode, as our master's. 
 "System FMUs", says what was measured.
 
 ``fmpy validate`` must report no problem for a built FMU, or the build fails.
+
+``compare`` runs ``fmus/systems/<case>.fmu`` in fmpy and ``ssp/<case>.ssp`` under our Jacobi
+master (``tools.engines.run_isolated("ours-jacobi", ...)``), and prints a Markdown table: steps,
+outputs compared, outputs that differ, the largest difference (docs/interop.md's figures).
 
 ``run`` simulates a system FMU with fmpy (``fmpy.simulate_fmu``) and prints or saves the values
 after every step (t = h, 2h, ..., stop).  :func:`simulate_isolated` does it in a fresh Python
@@ -293,6 +298,26 @@ def simulate_isolated(fmu, names: list[str], stop_time: float, step_size: float 
             return data["time"], {n: data[f"v{i}"] for i, n in enumerate(names)}, failure
 
 
+def compare(cases: list[str], stop_time: float, systems: Path = REPO / "fmus" / "systems") -> list[str]:
+    """Markdown rows: each case's system FMU in fmpy against our Jacobi master, every exposed output."""
+    sys.path.insert(0, str(REPO))
+    from tools.engines import run_isolated
+    names = exposed_names()
+    rows = ["| case | steps (h) | outputs | outputs that differ | max \\|difference\\| | fmpy run |",
+            "| --- | ---: | ---: | ---: | ---: | --- |"]
+    for case in cases:
+        fmu = systems / f"{case}.fmu"
+        times, values, failure = simulate_isolated(fmu, names, stop_time)
+        ours = run_isolated("ours-jacobi", REPO / "ssp" / f"{case}.ssp", names, stop_time)
+        if not np.array_equal(times, ours.time):
+            raise SystemFmuError(f"{case}: the times differ from ours")
+        diff = {n: float(np.max(np.abs(values[n] - ours.values[n]))) for n in names}
+        h = float(times[1] - times[0])
+        rows.append(f"| {case} | {len(times)} ({h:g} s) | {len(names)} | {sum(d != 0.0 for d in diff.values())} | "
+                    f"{max(diff.values()):.3g} | {'complete' if failure is None else failure} |")
+    return rows
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -307,6 +332,9 @@ def main(argv=None) -> int:
     r.add_argument("--step", type=float, default=None)
     r.add_argument("--output", nargs="+", default=None, metavar="NAME")
     r.add_argument("--npz", help="save time and values here instead of printing them")
+    c = sub.add_parser("compare", help="system FMUs in fmpy against our Jacobi master (Markdown table)")
+    c.add_argument("cases", nargs="*")
+    c.add_argument("--stop-time", type=float, default=600.0)
     args = p.parse_args(argv)
     try:
         if args.command == "build":
@@ -314,6 +342,9 @@ def main(argv=None) -> int:
                 archive = Path(case) if case.endswith(".ssp") else REPO / "ssp" / f"{case}.ssp"
                 out = build(archive, args.out / f"{archive.stem}.fmu", args.step, verbose=args.verbose)
                 print(f"built {out}")
+            return 0
+        if args.command == "compare":
+            print("\n".join(compare(args.cases or coupled_cases(), args.stop_time)))
             return 0
         names = args.output or exposed_names()
         times, values, failure = simulate(args.fmu, names, args.stop_time, args.step)
