@@ -111,6 +111,19 @@ def test_system_fmu_in_fmpy_equals_our_jacobi_master(system_fmu, ours):
     assert np.max(np.abs(values["controller.F_man_N.x"])) > 0.0
 
 
+def test_sequential_system_fmu_equals_our_gauss_seidel_master(tmp_path):
+    """The toolbox's sequential mode steps the FMUs one after the other in the SSD's order
+    (controller, target, chaser), each with the outputs just computed: our Gauss-Seidel order."""
+    from tools.engines import run_isolated
+    fmu = build(ARIANE4, tmp_path / "ariane4.fmu", sequential=True)
+    with zipfile.ZipFile(fmu) as z:
+        assert z.read("resources/container.txt").decode().splitlines()[2] == "0 0 1"   # MT, profiling, sequential
+    names = exposed_names()
+    times, values, failure = simulate_isolated(fmu, names, STOP_TIME)
+    assert failure is None
+    _compare(times, values, run_isolated("ours-gauss-seidel", ARIANE4, names, STOP_TIME), names)
+
+
 def _start_values_differing_from_the_ssv() -> list[str]:
     from fmpy import read_model_description
     from orchestrator.ssp import load

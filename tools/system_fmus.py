@@ -27,7 +27,8 @@ FMU Manipulation Toolbox (PyPI ``fmu-manipulation-toolbox``, its ``fmucontainer`
 
 The container steps its FMUs with a Jacobi scheme (its default "parallel" mode, mono-thread: every
 FMU gets the outputs of the others at t, then every FMU steps from t to t + h, then every output
-is read), as our ``Master(algorithm="jacobi")``.  At ``fmi2ExitInitializationMode`` it leaves the
+is read), as our ``Master(algorithm="jacobi")``; with ``--sequential``, the toolbox's sequential
+mode (Gauss-Seidel in the SSD's order, as our ``Master(algorithm="gauss-seidel")``).  At ``fmi2ExitInitializationMode`` it leaves the
 FMUs' initialization modes one after the other in a topological order of the links, the loop
 cut before its first FMU, so that one starts from the inputs' start values; the first step uses
 the outputs read after every FMU left its initialization mode, as our master's.  docs/interop.md,
@@ -115,8 +116,10 @@ class _Collect(logging.Handler):
 
 
 def build(archive: str | Path, out: str | Path, step_size: float | None = None,
-          exposed=EXPOSED, verbose: bool = False) -> Path:
-    """Build the system FMU ``out`` from the SSP ``archive`` (see the module docstring)."""
+          exposed=EXPOSED, verbose: bool = False, sequential: bool = False) -> Path:
+    """Build the system FMU ``out`` from the SSP ``archive`` (see the module docstring).
+    ``sequential``: the toolbox's sequential schedule (each FMU in the SSD's order gets its
+    inputs, steps and gives its outputs: Gauss-Seidel in that order) instead of Jacobi."""
     sys.path.insert(0, str(REPO))
     from orchestrator.ssp import SSPError, load
     from fmu_manipulation_toolbox.assembly import Assembly, AssemblyError
@@ -156,6 +159,7 @@ def build(archive: str | Path, out: str | Path, step_size: float | None = None,
         try:
             assembly = Assembly(f"{case}.ssp", default_step_size=h, fmu_directory=work)
             root = assembly.root
+            root.sequential = sequential        # (its SSP reader ignores default_sequential)
             by_file = {Path(name).name: name for name in root.fmu_names_list}
             fmu_of = {}
             for comp in structure.components.values():
@@ -325,6 +329,8 @@ def main(argv=None) -> int:
     b.add_argument("cases", nargs="*", help="case names or .ssp archives (default: every coupled case)")
     b.add_argument("--out", type=Path, default=REPO / "fmus" / "systems")
     b.add_argument("--step", type=float, default=None, help="step [s] (default: the SSD's)")
+    b.add_argument("--sequential", action="store_true",
+                   help="Gauss-Seidel in the SSD's order (default: Jacobi)")
     b.add_argument("-v", "--verbose", action="store_true", help="the toolbox's log")
     r = sub.add_parser("run", help="simulate a system FMU with fmpy")
     r.add_argument("fmu")
@@ -340,7 +346,8 @@ def main(argv=None) -> int:
         if args.command == "build":
             for case in args.cases or coupled_cases():
                 archive = Path(case) if case.endswith(".ssp") else REPO / "ssp" / f"{case}.ssp"
-                out = build(archive, args.out / f"{archive.stem}.fmu", args.step, verbose=args.verbose)
+                out = build(archive, args.out / f"{archive.stem}.fmu", args.step, verbose=args.verbose,
+                            sequential=args.sequential)
                 print(f"built {out}")
             return 0
         if args.command == "compare":
