@@ -46,7 +46,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from tools.system_fmus import EXPOSED, build, exposed_names, simulate_isolated  # noqa: E402
+from tools.system_fmus import build, exposed_names, simulate_isolated  # noqa: E402
 
 ARIANE4 = REPO / "ssp" / "ariane4.ssp"
 STOP_TIME = 600.0
