@@ -70,12 +70,13 @@ test: ssp
 	$(PY) -m pytest -q
 
 # FMI/SSP conformance and interoperability alone (also part of `make test`): fmpy validate, the
-# cross-check layout, SSP 1.0 / 2.0 schemas, libcosim, ecos, fmpy.ssp, a C host and INTO-CPS
-# VDMCheck2 (Java; fetched with Maven into build/ by tools/vdmcheck.py) (docs/interop.md)
+# cross-check layout, SSP 1.0 / 2.0 schemas, libcosim, ecos, fmpy.ssp, a C host, INTO-CPS
+# VDMCheck2 (Java; fetched with Maven into build/ by tools/vdmcheck.py) and the FMI state
+# machine fuzzed from a C host (docs/interop.md)
 conformance: ssp
 	$(PY) -m pytest -q tests/test_fmu_build.py tests/test_body_fmus.py tests/test_fmu_crosscheck.py \
 	    tests/test_interop_schemas.py tests/test_interop_engines.py tests/test_interop_c_host.py \
-	    tests/test_interop_vdmcheck.py
+	    tests/test_interop_vdmcheck.py tests/test_fmi_state_machine.py
 
 demo: ssp
 	$(PY) orchestrator/run.py ssp/ariane4.ssp

@@ -44,7 +44,7 @@ FMUS = ("TargetBody", "ChaserBody", "PdController")
 SCRIPT_OF = {"TargetBody": "target", "ChaserBody": "chaser", "PdController": "controller"}
 SEED = 20261220
 SEQUENCES = int(os.environ.get("EDDYBRAKE_FSM_SEQUENCES", "10000"))   # per FMU
-SANITIZER_SEQUENCES = int(os.environ.get("EDDYBRAKE_FSM_SANITIZER_SEQUENCES", "1500"))
+SANITIZER_SEQUENCES = int(os.environ.get("EDDYBRAKE_FSM_SANITIZER_SEQUENCES", "3000"))   # per FMU
 REF_EVERY = 500
 REF_STEPS, REF_H = 20, 1.0
 TIMEOUT_S = 30            # per sequence (alarm in the host)
@@ -257,6 +257,9 @@ def test_random_call_sequences_under_asan_and_ubsan(fmus, tmp_path):
         assert shipped, f"{name} ships no compiled core"
         for module in shipped:
             shutil.copy2(ccore / module.name, module)
+        nm = subprocess.run(["nm", "-D", "--undefined-only", str(shipped[0])], capture_output=True, text=True)
+        if nm.returncode == 0:
+            assert "__asan_" in nm.stdout, f"{shipped[0]} is not an ASan build"
         folders[name] = folder
     host = compile_host(tmp_path / "fmi_fsm_host_asan", sanitize=True)
     env = _clean_env()
@@ -268,7 +271,8 @@ def test_random_call_sequences_under_asan_and_ubsan(fmus, tmp_path):
         report = "ERROR: AddressSanitizer" in r["stderr"] or "runtime error:" in r["stderr"]
         assert not report and r["returncode"] == 0 and r["figures"] is not None, _explain(name, r)
         assert r["figures"]["failures"] == 0, _explain(name, r)
-        # the instrumented modules were the ones loaded: physics_core stays "compiled" (no
-        # fall-back warning), checked by the reference runs' bits equal to the first one
+        # the instrumented modules were the ones loaded: no fall-back to the Python core (its
+        # warning is among the first warnings the host prints)
+        assert "physics core" not in r["stdout"], _explain(name, r)
     print("\nFSM fuzz under ASan+UBSan: " + ", ".join(
         f"{n} {r['figures']['sequences']:.0f} sequences {r['figures']['seconds']:.1f} s" for n, r in results.items()))
