@@ -394,7 +394,9 @@ def test_fmu_state_serialization_into_fresh_instance(fmu):
     a.fmu.freeFMUstate(state)
     a.close()
 
-    payload = json.loads(bytes(blob).decode())
+    header, _, body = bytes(blob).partition(b"\n")   # the shim's header line "EBS1 ...", then
+    assert header.startswith(b"EBS1 ")
+    payload = json.loads(body.decode())               # pythonfmu's state as JSON
     model = payload["__fmu_common__"]["model"]
     # the next step [17, 18] needs the signal on [15.5, 16.5]: samples 15 and 16 only
     assert [t for t, _ in model["controller"][7][4]] == [15.0, 16.0]
