@@ -226,6 +226,11 @@ class FmuSlave(Fmi2Slave):
         self._lazy_vrs: set = set()
         self._initialized = False                                # exitInitializationMode passed
         resources = self.resources or ""
+        # pythonfmu 0.7 puts the resources folder in front of sys.path again at every
+        # fmi2Instantiate: one more entry per instance for the life of the process (a host that
+        # instantiates 10 000 times imports through 10 000 entries).  One is enough.
+        if resources and sys.path.count(resources) > 1:
+            sys.path.remove(resources)                           # the newest; the first stays
         self._status_shim = (sys.platform.startswith("linux")
                              and os.path.isfile(os.path.join(resources, SHIM_MARKER)))
         status = Integer(STATUS_VARIABLE, causality=Fmi2Causality.local,
