@@ -11,6 +11,12 @@ editing ``CASES`` below) to change the geometry (orbit, distance, formation), si
 ECI states of both bodies are computed from it here.  ``tools/pack_ssp.py`` (``make ssp``) packs
 each folder with the FMUs into ``ssp/<case>.ssp``.
 
+The Ariane-4 case and the derivation of a coupled case's parameter values (initial states from
+the geometry) live in ``src/fmu_common/cases.py``, imported here: the three FMUs take the
+Ariane-4 values from there as their parameter start values, so an engine that ignores the .ssv
+runs the Ariane-4 case (docs/fmu_interface.md).  Edit the Ariane-4 case there; its .ssv written
+here and the FMUs' start values then change together (``make fmus ssp``).
+
 The shape is one every engine we tried runs as it is (docs/interop.md): every connection goes
 from an output to an input (libcosim and FMU Manipulation Toolbox connect nothing else), and
 every parameter set of a case is named after the case (an engine that applies one set by name,
@@ -32,15 +38,11 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "src"))
 
 from eddybrake import energy, geomag, orbit  # noqa: E402
-from eddybrake.vec import (cross, dcm_to_quat, dot, mat_mul, mat_t_vec, norm, quat_rotate_inv, scale,  # noqa: E402
-                           sub, unit)
-
-DEG = math.pi / 180.0
-MU = orbit.MU_EARTH
-RE = orbit.R_EARTH
-
-AGORA = dict(mass_kg=1402.0, inertia=(2128.0, 2128.0, 1631.0))          # seed 000 sec. IV.D
-COIL = dict(radius_m=1.65, turns=500.0, current_A=115.0)                  # seed 000 sec. II
+from eddybrake.vec import dcm_to_quat, mat_mul, mat_t_vec  # noqa: E402
+# the coupled cases' parameter values and geometry, and the Ariane-4 case itself: declared once in
+# fmu_common.cases, whose Ariane-4 values are also the FMUs' start values (docs/fmu_interface.md)
+from fmu_common.cases import (AGORA, ARIANE4, COIL, DEG, LAWS, MU, chaser_attitude,  # noqa: E402,F401
+                              chaser_behind, coupled_parameters, quat4, target_state, vec3)
 
 # Failure conditions (run.py: the run stops, exit status 3) and warnings (reported once, the run
 # goes on) of every case, in the org.eddybrake.run annotation; docs/ssp.md, docs/errors.md.
@@ -56,18 +58,7 @@ STOP_WARNING = [
      for c, q in (("target", "q_TN"), ("chaser", "q_CN"))]
 
 CASES: dict[str, dict] = {
-    "ariane4": dict(
-        title="Ariane-4 H10 upper stage, 700 km circular equatorial orbit (seed 000 sec. V.A), "
-              "stable configuration",
-        target=dict(mass_kg=2154.0, inertia=(28000.0, 28000.0, 3000.0), tensor=(5.908e6, 5.908e6, 1.951e6),
-                    omega0_deg_s=(5.8, 5.8, 5.8), mu_eff=0.95),
-        orbit=dict(kind="circular", altitude_m=700e3, inclination_deg=0.0),
-        distance_m=10.0, delay_s=2.0, chi_cm=0.01, d_th_m=1.65,
-        law="vector", tau_m=(20.0, 12.0, 700.0, 10.0, 6.0),
-        tau_note="chosen by the sampled-data analysis of docs/cases.md (h = 1 s, delay 2 s): distance loop "
-                 "spectral radius 0.952, pointing loop 0.868; tau_m1, tau_m3 as the paper",
-        step_s=1.0, stop_time_s=3.0e6, output_interval_s=60.0, goal=("target.omega_norm_deg_s <= 3",
-                                                                   "target |omega| <= 3 deg/s (seed 000 sec. V.A)")),
+    "ariane4": ARIANE4,                 # fmu_common.cases: also the FMUs' start values
     "ariane4_paper": dict(
         title="Ariane-4 H10 with the paper's cosine pointing law and characteristic times (seed 000 sec. V.A)",
         base="ariane4", law="cosine", tau_m=(20.0, 2000.0, 700.0, 2.0, 1e-4),
@@ -165,9 +156,6 @@ SINGLE: dict[str, dict] = {
 }
 CASES.update({k: dict(v, system="target") for k, v in SINGLE.items()})
 
-LAWS = {"cosine": 0, "linear2d": 1, "vector": 2}
-
-
 def resolve(name: str) -> dict:
     case = dict(CASES[name])
     if "base" in case:
@@ -175,45 +163,6 @@ def resolve(name: str) -> dict:
         base.update(case)
         case = base
     return case
-
-
-# --- geometry ---------------------------------------------------------------------------------
-
-def target_state(o: dict):
-    if o["kind"] == "circular":
-        r, v = orbit.circular_orbit_state(o["altitude_m"], o["inclination_deg"] * DEG)
-        return tuple(r), tuple(v)
-    el = orbit.perigee_apogee_elements(o["perigee_altitude_m"], o["apogee_altitude_m"])
-    a, e = el[0], el[1]
-    r, v = orbit.elements_to_state(a, e, o["inclination_deg"] * DEG, 0.0, 0.0, 0.0, MU)
-    return tuple(r), tuple(v)
-
-
-def chaser_behind(r_t, v_t, d: float):
-    """The chaser on the target's orbit, behind it along the orbit, at chord distance d."""
-    a, e, i, raan, argp, nu = orbit.state_to_elements(r_t, v_t, MU)
-    lo, hi = 0.0, 4.0 * d / norm(r_t)
-    for _ in range(200):                      # bisection on the true-anomaly offset
-        mid = 0.5 * (lo + hi)
-        r_c, v_c = orbit.elements_to_state(a, e, i, raan, argp, nu - mid, MU)
-        if norm(sub(r_t, r_c)) < d:
-            lo = mid
-        else:
-            hi = mid
-    return tuple(r_c), tuple(v_c)
-
-
-def chaser_attitude(r_t, r_c, v_c):
-    """Coil axis (C x) pointing at the target (eps_theta = 0), C z along the orbit normal; the
-    rate follows the line of sight (the orbital angular rate h / r^2)."""
-    x = unit(sub(r_t, r_c))
-    h = cross(r_c, v_c)
-    z = unit(sub(h, scale(dot(h, x), x)))
-    y = cross(z, x)
-    dcm_NC = ((x[0], y[0], z[0]), (x[1], y[1], z[1]), (x[2], y[2], z[2]))
-    q = dcm_to_quat(dcm_NC)
-    omega_N = scale(1.0 / dot(r_c, r_c), h)
-    return q, quat_rotate_inv(q, omega_N)
 
 
 # --- XML writers ------------------------------------------------------------------------------
@@ -231,14 +180,6 @@ UNITS = {  # name: (BaseUnit attributes)
 def unit_xml(name: str, prefix: str) -> str:
     attrs = " ".join(f'{k}="{v!r}"' if isinstance(v, float) else f'{k}="{v}"' for k, v in UNITS[name].items())
     return f'<{prefix}:Unit name="{name}"><{prefix}:BaseUnit {attrs}/></{prefix}:Unit>'
-
-
-def vec3(name):
-    return [f"{name}.{c}" for c in "xyz"]
-
-
-def quat4(name):
-    return [f"{name}_{c}" for c in "wxyz"]
 
 
 # connections (start component, variable, end component, variable, unit)
@@ -372,65 +313,14 @@ def write_case(name: str) -> Path:
     case = resolve(name)
     if case.get("system") == "target":
         return write_target_only_case(name)
-    tg = case["target"]
-    r_t, v_t = target_state(case["orbit"])
-    r_c, v_c = chaser_behind(r_t, v_t, case["distance_m"])
-    q_c, w_c = chaser_attitude(r_t, r_c, v_c)
-    onote = case["orbit"].get("note", "")
-    w0 = tuple(x * DEG for x in tg["omega0_deg_s"])
-    I_t, M_t, I_c = tg["inertia"], tg["tensor"], AGORA["inertia"]
-    target = [("mass_kg", tg["mass_kg"], "kg", "target mass " + tg.get("note", ""))]
-    target += [(f"inertia_T_{c}", v, "kg.m2", "principal inertia" if k == 0 else "")
-               for k, (c, v) in enumerate(zip(("xx", "yy", "zz"), I_t))]
-    target += [(f"inertia_T_{c}", 0.0, "kg.m2", "") for c in ("xy", "xz", "yz")]
-    target += [(f"tensor_T_{c}", v, "S.m4", "magnetic tensor M in target axes (before mu_eff)" if k == 0 else "")
-               for k, (c, v) in enumerate(zip(("xx", "yy", "zz"), M_t))]
-    target += [(f"tensor_T_{c}", 0.0, "S.m4", "") for c in ("xy", "xz", "yz")]
-    target += [("mu_eff", tg["mu_eff"], "1", "efficiency factor (seed 000 sec. V: 95 %)"),
-               ("mu_m3_s2", MU, "m3/s2", "398600.44 km3/s2 (seed 000 eq 22)"),
-               ("internal_step_s", case["step_s"], "s", "RK4 step inside the FMU"),
-               ("coil_field_model", case.get("coil_field_model", 0), None, "0 exact loop field, 1 dipole"),
-               ("gravity_gradient_on", case.get("gravity_gradient_on", 1), None, "1 on, 0 off"),
-               ("earth_field_model", 0, None, "0 off (the case studies of seed 000 do not include it)")]
-    o = case["orbit"]
-    orbit_text = (f"{o['altitude_m'] / 1e3:g} km circular, i = {o['inclination_deg']:g} deg" if o["kind"] == "circular"
-                  else f"{o['perigee_altitude_m'] / 1e3:g} x {o['apogee_altitude_m'] / 1e3:g} km, i = {o['inclination_deg']:g} deg")
-    target += [(n, x, "m", f"initial position: {orbit_text}, ECI {onote}" if k == 0 else "")
-               for k, (n, x) in enumerate(zip(vec3("r0_TN_N"), r_t))]
-    target += [(n, x, "m/s", "initial velocity, ECI" if k == 0 else "") for k, (n, x) in enumerate(zip(vec3("v0_TN_N"), v_t))]
-    target += [(n, x, "1", "initial attitude: body axes = ECI axes (the paper gives none)" if k == 0 else "")
-               for k, (n, x) in enumerate(zip(quat4("q0_TN"), (1.0, 0.0, 0.0, 0.0)))]
-    target += [(n, x, "rad/s", f"initial rate {tg['omega0_deg_s']} deg/s in target axes" if k == 0 else "")
-               for k, (n, x) in enumerate(zip(vec3("omega0_TN_T"), w0))]
-    chaser = [("mass_kg", AGORA["mass_kg"], "kg", "Agora chaser (seed 000 sec. IV.D)")]
-    chaser += [(f"inertia_C_{c}", v, "kg.m2", "") for c, v in zip(("xx", "yy", "zz"), I_c)]
-    chaser += [(f"inertia_C_{c}", 0.0, "kg.m2", "") for c in ("xy", "xz", "yz")]
-    chaser += [("mu_m3_s2", MU, "m3/s2", ""), ("internal_step_s", case["step_s"], "s", ""),
-               ("coil_radius_m", COIL["radius_m"], "m", "baseline coil (seed 000 sec. II): a = 1.65 m, 500 turns, 115 A"),
-               ("coil_turns", COIL["turns"], "1", ""), ("coil_current_A", COIL["current_A"], "A", "")]
-    chaser += [(n, x, "1", "coil axis along body x" if k == 0 else "") for k, (n, x) in enumerate(zip(vec3("coil_axis_C"), (1.0, 0.0, 0.0)))]
-    chaser += [(n, x, "m", "coil at the chaser COG" if k == 0 else "") for k, (n, x) in enumerate(zip(vec3("coil_offset_C"), (0.0, 0.0, 0.0)))]
-    chaser += [(n, x, "m", f"initial position: on the target's orbit, {case['distance_m']:g} m behind (along-track)" if k == 0 else "")
-               for k, (n, x) in enumerate(zip(vec3("r0_CN_N"), r_c))]
-    chaser += [(n, x, "m/s", "") for n, x in zip(vec3("v0_CN_N"), v_c)]
-    chaser += [(n, x, "1", "initial attitude: coil axis on the target (eps_theta = 0), body z along the orbit normal" if k == 0 else "")
-               for k, (n, x) in enumerate(zip(quat4("q0_CN"), q_c))]
-    chaser += [(n, x, "rad/s", "initial rate: the line of sight's (orbital rate h / r^2)" if k == 0 else "")
-               for k, (n, x) in enumerate(zip(vec3("omega0_CN_C"), w_c))]
-    ctrl = [(f"tau_m{i + 1}", t, "s", case["tau_note"] if i == 0 else "") for i, t in enumerate(case["tau_m"])]
-    ctrl += [("pointing_law", LAWS[case["law"]], None, "0 cosine (eqs 36, 38, 41), 1 linear 2D (eq 52), 2 vector (3D linear)"),
-             ("desired_distance_m", case["distance_m"], "m", "d"), ("desired_angle_rad", 0.0, "rad", "theta_d: configuration ||"),
-             ("delay_s", case["delay_s"], "s", "delay of the executed maneuvers (eq 47)"),
-             ("chi_cm", case["chi_cm"], "1", "RMS inaccuracy (eqs 44-46)"), ("seed", 1, None, "random seed of chi"),
-             ("d_th_m", case["d_th_m"], "m", "thruster lever arm for the torque Delta V (eq 42)")]
+    params = coupled_parameters(case)
     folder = HERE / name
     (folder / "resources").mkdir(parents=True, exist_ok=True)
     (folder / "SystemStructure.ssd").write_text(ssd(name, case))
     # every parameter set of a case is named after the case: an engine that applies one set by
     # name (ecos: init(parameter_set=...), `ecos simulate --parameterSet ariane4`) applies them all
-    (folder / "resources" / "target.ssv").write_text(ssv(name, target))
-    (folder / "resources" / "chaser.ssv").write_text(ssv(name, chaser))
-    (folder / "resources" / "controller.ssv").write_text(ssv(name, ctrl))
+    for comp in ("target", "chaser", "controller"):
+        (folder / "resources" / f"{comp}.ssv").write_text(ssv(name, params[comp]))
     return folder
 
 

@@ -8,6 +8,8 @@ to the one communication step of interaction impulse in transit.
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,8 +20,20 @@ from fmpy.validation import validate_fmu
 
 from eddybrake import rigid_body
 from eddybrake.bodies import ChaserModel, TargetModel
+from eddybrake.vec import quat_normalize
 
 DEG = math.pi / 180.0
+ARIANE4 = Path(__file__).resolve().parents[1] / "ssp" / "ariane4" / "resources"
+SSV = {"ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+
+
+def ssv_values(path):
+    """{name: value} of an SSP 1.0 parameter set (Real as float, Integer as int)."""
+    values = {}
+    for p in ET.parse(path).getroot().iterfind(".//ssv:Parameter", SSV):
+        real, integer = p.find("ssv:Real", SSV), p.find("ssv:Integer", SSV)
+        values[p.get("name")] = float(real.get("value")) if real is not None else int(integer.get("value"))
+    return values
 
 
 class Slave:
@@ -68,6 +82,18 @@ def test_fmus_validate_with_zero_problems(project_fmus):
         assert validate_fmu(str(project_fmus[name])) == [], name
 
 
+@pytest.mark.parametrize("name", ["target", "chaser"])
+def test_parameter_start_values_are_the_ariane4_case(project_fmus, name):
+    """Every parameter that ssp/ariane4's .ssv sets starts at that value (docs/fmu_interface.md):
+    an engine that ignores the .ssv runs the Ariane-4 case."""
+    case = ssv_values(ARIANE4 / f"{name}.ssv")
+    start = {v.name: v for v in read_model_description(str(project_fmus[name])).modelVariables}
+    assert len(case) == {"target": 32, "chaser": 31}[name]
+    for var, value in case.items():
+        assert start[var].causality == "parameter", var
+        assert type(value)(start[var].start) == value, (var, start[var].start, value)
+
+
 def test_every_variable_has_unit_and_description(project_fmus):
     for name in ("target", "chaser"):
         md = read_model_description(str(project_fmus[name]))
@@ -102,7 +128,8 @@ def test_target_fmu_alone_reproduces_the_core(project_fmus, tmp_path):
     cols["coil_loop_radius_m"] = 1.65 + 0 * t
     inputs = np.array(list(zip(*cols.values())), dtype=[(k, float) for k in cols])
     w0 = (5.8 * DEG,) * 3
-    params = {"internal_step_s": 0.5, **vec_params("omega0_TN_T", w0), **vec_params("v0_TN_N", (0, v, 0))}
+    params = {"internal_step_s": 0.5, **vec_params("omega0_TN_T", w0), **vec_params("r0_TN_N", (R, 0, 0)),
+              **vec_params("v0_TN_N", (0, v, 0))}
     res = simulate_fmu(str(project_fmus["target"]), stop_time=60.0, output_interval=1.0,
                        step_size=1.0, input=inputs, start_values=params,
                        output=[f"omega_TN_T.{c}" for c in "xyz"] + [f"r_TN_N.{c}" for c in "xyz"]
@@ -140,9 +167,15 @@ def test_chaser_fmu_alone_reproduces_the_core(project_fmus):
     res = simulate_fmu(str(project_fmus["chaser"]), stop_time=30.0, output_interval=1.0, step_size=1.0,
                        input=inputs, start_values=params,
                        output=[f"omega_CN_C.{c}" for c in "xyz"] + [f"coil_centre_N.{c}" for c in "xyz"])
-    model = ChaserModel(1402.0, ((2128.0, 0, 0), (0, 2128.0, 0), (0, 0, 1631.0)),
-                        rigid_body.make_state((7078137.0, -10.0, 0.0), (0, 7504.3, 0), (1, 0, 0, 0),
-                                              (0.01, 0.0, -0.02)), coil_offset_C=(0.5, -0.2, 0.1))
+    # the other parameters at their start values, the Ariane-4 case of ssp/ariane4's chaser.ssv
+    a4 = ssv_values(ARIANE4 / "chaser.ssv")
+    vec3 = lambda n: tuple(a4[f"{n}.{c}"] for c in "xyz")   # noqa: E731
+    model = ChaserModel(a4["mass_kg"], ((2128.0, 0, 0), (0, 2128.0, 0), (0, 0, 1631.0)),
+                        rigid_body.make_state(vec3("r0_CN_N"), vec3("v0_CN_N"),
+                                              quat_normalize(tuple(a4[f"q0_CN_{c}"] for c in "wxyz")),
+                                              (0.01, 0.0, -0.02)),
+                        coil_offset_C=(0.5, -0.2, 0.1))
+    assert [a4[f"inertia_C_{c}"] for c in ("xx", "yy", "zz", "xy", "xz", "yz")] == [2128.0, 2128.0, 1631.0, 0, 0, 0]
     for k in range(30):
         model.set_inputs(F[k], T[k], Ftc[k], Ttc[k])
         model.step(t[k], 1.0)
@@ -165,6 +198,7 @@ def _coupled(project_fmus, n_steps, h=1.0, offset=(0.3, 0.2, -0.1), algorithm="g
         **vec_params("omega0_TN_T", w0)})
     chaser = Slave(project_fmus["chaser"], "chaser", {
         "mu_m3_s2": 0.0, **vec_params("r0_CN_N", (-10.0, 0.5, 0.3)), **vec_params("v0_CN_N", (0, 0, 0)),
+        "q0_CN_w": 1.0, "q0_CN_x": 0.0, "q0_CN_y": 0.0, "q0_CN_z": 0.0,     # coil axis +x of C on the target
         **vec_params("coil_offset_C", offset), **vec_params("omega0_CN_C", (0.0, 0.0, 0.002))})
     mt, mc = 2154.0, 1402.0
     It, Ic = np.diag([28000.0, 28000.0, 3000.0]), np.diag([2128.0, 2128.0, 1631.0])

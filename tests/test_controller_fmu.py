@@ -37,6 +37,31 @@ H = 1.0
 N_STEPS = 60
 DEG = 180.0 / math.pi
 
+
+
+def _ssv_values(path):
+    """{name: value} of an SSP 1.0 parameter set (Real as float, Integer as int)."""
+    import xml.etree.ElementTree as ET
+    ns = {"ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+    values = {}
+    for p in ET.parse(path).getroot().iterfind(".//ssv:Parameter", ns):
+        real, integer = p.find("ssv:Real", ns), p.find("ssv:Integer", ns)
+        values[p.get("name")] = float(real.get("value")) if real is not None else int(integer.get("value"))
+    return values
+
+
+#: the FMU's parameter start values: the Ariane-4 case, as ssp/ariane4's controller.ssv gives it
+#: (docs/fmu_interface.md); the other parameters (eps_r_dot_mode, inaccuracy_mode) start at the
+#: core's defaults
+ARIANE4 = _ssv_values(REPO / "ssp" / "ariane4" / "resources" / "controller.ssv")
+ARIANE4_CHASER = _ssv_values(REPO / "ssp" / "ariane4" / "resources" / "chaser.ssv")
+#: the core's defaults (ControllerParams()) as FMU parameters: the paper's cosine law and times
+_D = ControllerParams()
+CORE_DEFAULTS = dict({n: getattr(_D, n) for n in ("tau_m1", "tau_m2", "tau_m3", "tau_m4", "tau_m5",
+                                                  "desired_distance_m", "desired_angle_rad", "delay_s",
+                                                  "chi_cm", "d_th_m", "seed")},
+                     pointing_law=("cosine", "linear2d", "vector").index(_D.pointing_law))
+
 # the chaser values fed as inputs in the geometry tests (not the FMU's start values)
 MASS = 1500.0
 INERTIA = {"xx": 2200.0, "yy": 2100.0, "zz": 1650.0, "xy": 35.0, "xz": -20.0, "yz": 12.0}
@@ -180,9 +205,10 @@ FMI_PARAM_TO_CORE = {"pointing_law": ("cosine", "linear2d", "vector"),
 
 
 def core_params(fmi_params):
-    """ControllerParams equal to the FMU's parameters plus the chaser inputs of geometry()."""
+    """ControllerParams equal to the FMU's parameters (its start values, the Ariane-4 case,
+    changed by ``fmi_params``) plus the chaser inputs of geometry()."""
     kwargs = {}
-    for name, value in fmi_params.items():
+    for name, value in {**ARIANE4, **fmi_params}.items():
         kwargs[name] = FMI_PARAM_TO_CORE[name][value] if name in FMI_PARAM_TO_CORE else value
     i = INERTIA
     return ControllerParams(mass_kg=MASS, coil_axis_C=AXIS,
@@ -236,27 +262,50 @@ def test_fmpy_validate_zero_problems_and_interface(fmu):
     for name in ("seed", "pointing_law", "eps_r_dot_mode", "inaccuracy_mode"):
         assert by_name[name].type == "Integer"
     assert (by_name["pointing_law"].min, by_name["pointing_law"].max) == ("0", "2")
-    # the core's defaults are the FMU's parameter start values
+    # the FMU's parameter start values are the Ariane-4 case (ssp/ariane4's controller.ssv),
+    # which sets all but the two reading switches; those start at the core's defaults
+    assert set(ARIANE4) == set(params) - {"eps_r_dot_mode", "inaccuracy_mode"}
+    for name, value in ARIANE4.items():
+        assert type(value)(params[name].start) == value, name
     d = ControllerParams()
-    for name in ("tau_m1", "tau_m2", "tau_m3", "tau_m4", "tau_m5", "desired_distance_m",
-                 "delay_s", "chi_cm", "d_th_m"):
-        assert float(params[name].start) == getattr(d, name), name
-    assert float(by_name["chaser_mass_kg"].start) == d.mass_kg
+    assert int(params["eps_r_dot_mode"].start) == ("derivative", "literal").index(d.eps_r_dot_mode)
+    assert int(params["inaccuracy_mode"].start) == ("gains", "maneuvers").index(d.inaccuracy_mode)
+    # the chaser inputs start at the case's chaser (what the chaser FMU publishes at t = 0)
+    assert float(by_name["chaser_mass_kg"].start) == ARIANE4_CHASER["mass_kg"]
+    for name in ("xx", "yy", "zz", "xy", "xz", "yz"):
+        assert float(by_name[f"chaser_inertia_C_{name}"].start) == ARIANE4_CHASER[f"inertia_C_{name}"]
+    for c in "xyz":
+        assert float(by_name[f"coil_axis_C.{c}"].start) == ARIANE4_CHASER[f"coil_axis_C.{c}"]
 
 
 def test_runs_alone_with_start_values(fmu):
-    """Standalone: chaser 10 m radially below the target, coil on the line of sight."""
-    result = simulate_fmu(str(fmu["path"]), stop_time=5.0, step_size=1.0, output=OUTPUTS)
+    """Standalone: chaser 10 m radially below the target, coil on the line of sight, neither
+    rotating.  The input start values are an equilibrium of the cosine law without inaccuracy:
+    every maneuver and error output 0.  Under the start parameters (the Ariane-4 case: vector
+    law, 2 s delay, chi_cm 0.01) the errors are 0 too, and the only maneuver is the torque about
+    +z that turns the chaser with the line of sight (which turns at the orbital rate about +z of
+    ECI = +z of C), executed after the delay."""
+    result = simulate_fmu(str(fmu["path"]), stop_time=5.0, step_size=1.0, output=OUTPUTS,
+                          start_values={"pointing_law": 0, "chi_cm": 0.0})
     assert len(result) == 6
     np.testing.assert_allclose(result["distance_m"], 10.0, rtol=1e-12)
     for name in OUTPUTS:
         if name != "distance_m":
             assert np.all(np.abs(result[name]) < 1e-9), name
+    result = simulate_fmu(str(fmu["path"]), stop_time=5.0, step_size=1.0, output=OUTPUTS)
+    np.testing.assert_allclose(result["distance_m"], 10.0, rtol=1e-12)
+    torque_z = result["T_man_C.z"]
+    delay = int(ARIANE4["delay_s"])
+    assert np.all(torque_z[:delay + 1] == 0.0) and np.all(torque_z[delay + 1:] > 1e-3), torque_z
+    for name in OUTPUTS:
+        if name not in ("distance_m", "T_man_C.z", "dv_sum_m_s", "dv_combined_m_s") and not name.startswith("chi_"):
+            assert np.all(np.abs(result[name]) < 1e-9), name
 
 
 # ------------------------------------------------------------------------------ vs the core
 CASES = {
-    "cosine": dict(),
+    "ariane4": dict(),                  # the start values: the Ariane-4 case (vector law, delay 2 s)
+    "cosine": dict(CORE_DEFAULTS),      # the core's defaults: the paper's cosine law, no delay
     "delay2": dict(delay_s=2.0),
     "delay1.5": dict(delay_s=1.5),
     "chi_seed_delay1.5": dict(delay_s=1.5, chi_cm=0.1, seed=7),
@@ -293,17 +342,19 @@ def test_simulate_fmu_with_input_csv_reproduces_core_bit_for_bit(fmu, tmp_path, 
         got = {name: result[name][k + 1] for name in OUTPUTS}
         assert got == expected, (case, k, {n: (got[n], expected[n]) for n in OUTPUTS
                                            if got[n] != expected[n]})
-    if params.get("delay_s", 0.0) >= 1.5:     # the delay really delays: zero first, then not
+    merged = {**ARIANE4, **params}
+    if merged["delay_s"] >= 1.5:              # the delay really delays: zero first, then not
         assert result["F_man_N.x"][1] == 0.0 and np.any(result["F_man_N.x"][-10:] != 0.0)
-    if params.get("chi_cm", 0.0) > 0.0:
+    if merged["chi_cm"] > 0.0:
         assert np.all(result["chi_1"][1:] != 0.0)
 
 
 def test_gauss_seidel_same_step_feedthrough(fmu):
     """With delay 0 the maneuver after doStep(t, h) is the command of the inputs set at t."""
+    exact = {"delay_s": 0.0, "chi_cm": 0.0}      # evaluate() gives the command without chi draws
     s = Slave(fmu)
-    s.init(geometry(0.0))
-    controller = Controller(core_params({}))
+    s.init(dict(geometry(0.0), **exact))
+    controller = Controller(core_params(exact))
     for k in range(5):
         values = geometry(float(k))
         s.set(values)
@@ -321,10 +372,11 @@ def test_chaser_mass_inertia_axis_change_rebuilds_core_with_state(fmu):
     change_at = 6
     for delay in (0.0, 2.0):
         s = Slave(fmu, f"change_{delay}")
-        s.init({"delay_s": delay})
-        old_ref = Controller(core_params({"delay_s": delay}))
+        params = {"delay_s": delay, "chi_cm": 0.0}   # evaluate() gives the command without chi draws
+        s.init(params)
+        old_ref = Controller(core_params(params))
         i = dict(INERTIA, xx=2400.0, xy=-50.0)
-        new_params = dataclasses.replace(core_params({"delay_s": delay}), mass_kg=1300.0,
+        new_params = dataclasses.replace(core_params(params), mass_kg=1300.0,
                                          coil_axis_C=(0.0, 0.6, 0.8),
                                          inertia_C=((i["xx"], i["xy"], i["xz"]),
                                                     (i["xy"], i["yy"], i["yz"]),

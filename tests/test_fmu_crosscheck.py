@@ -5,7 +5,9 @@ Truths: fmpy's own cross-check code (``validate_vendor_repo.validate_test_fmu`` 
 ``fmpy.util.validate_result`` for a re-simulation done the way ``python -m fmpy.cross_check
 --simulate`` does it), and for each scenario an independent check of what the reference shows:
 scipy's DOP853 for the chaser's orbit under its burns, the closed-form spin-up/spin-down of a
-rigid body about a principal axis, numpy/scipy geometry for the controller's error outputs, and
+rigid body about a principal axis and scipy's DOP853 on Euler's equations for the pulse about
+another axis (the references start from the FMUs' start values, the Ariane-4 case: the chaser
+turns with the line of sight), numpy/scipy geometry for the controller's error outputs, and
 the dissipative sign of the eddy torque (seed 000 eq 6) for the target.
 """
 from __future__ import annotations
@@ -121,22 +123,56 @@ def test_target_reference_coil_flies_along_and_brakes(built):
     assert np.all(power < 0.0)
 
 
-def _chaser_expected_rates(t):
-    """omega_CN_C (x, z) [rad/s] of the torque pulses of CHASER_SEGMENTS about the principal
-    axes x (2128 kg m2) and z (1631 kg m2), zero initial rate: omega = int T dt / I."""
-    I = {"x": 2128.0, "z": 1631.0}
-    out = {"x": np.zeros_like(t), "z": np.zeros_like(t)}
+def _chaser_start(built):
+    """The chaser FMU's start values (the reference runs on them: a cross-check importer sets
+    none): the Ariane-4 case (docs/fmu_interface.md)."""
+    md = read_model_description(str(built["out"] / "ChaserBody.fmu"))
+    sv = {v.name: float(v.start) for v in md.modelVariables if v.start is not None and v.type == "Real"}
+    vec = lambda n: np.array([sv[f"{n}.{c}"] for c in "xyz"])   # noqa: E731
+    q0 = np.array([sv[f"q0_CN_{c}"] for c in "wxyz"])
+    return {"m": sv["mass_kg"], "r0": vec("r0_CN_N"), "v0": vec("v0_CN_N"), "q0": q0 / np.linalg.norm(q0),
+            "w0": vec("omega0_CN_C"),
+            "I": np.array([sv["inertia_C_xx"], sv["inertia_C_yy"], sv["inertia_C_zz"]]),
+            "offdiag": [sv[f"inertia_C_{c}"] for c in ("xy", "xz", "yz")]}
+
+
+def _quat_mul(p, q):
+    w1, x1, y1, z1 = p
+    w2, x2, y2, z2 = q
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
+def _chaser_attitude_by_scipy(start, t_eval):
+    """Euler's equations with the principal inertia (I_xx, I_yy, I_zz) and q' = q (x) (0, w) / 2
+    under the torques of CHASER_SEGMENTS, from the start values, by scipy's DOP853: (w, q) at
+    ``t_eval``."""
+    I = start["I"]
+    y = np.concatenate([start["w0"], start["q0"]])
+    out_t, out_y = [0.0], [y]
     for t0, t1, _, T, _ in CHASER_SEGMENTS:
-        dt = np.clip(t, t0, t1) - t0
-        out["x"] += T[0] * dt / I["x"]
-        out["z"] += T[2] * dt / I["z"]
-    return out
+        T = np.array(T)
+
+        def rhs(t, s, T=T):
+            w, q = s[:3], s[3:]
+            dw = (T - np.cross(w, I * w)) / I
+            return np.concatenate([dw, 0.5 * _quat_mul(q, np.concatenate([[0.0], w]))])
+
+        grid = [t for t in t_eval if t0 < t <= t1]
+        sol = solve_ivp(rhs, (t0, t1), y, method="DOP853", rtol=1e-13, atol=1e-16, t_eval=grid)
+        out_t += list(sol.t)
+        out_y += list(sol.y.T)
+        y = sol.y[:, -1]
+    assert np.array_equal(np.array(out_t), np.asarray(t_eval))
+    arr = np.array(out_y)
+    return arr[:, :3], arr[:, 3:]
 
 
 def test_chaser_reference_orbit_under_the_burns_matches_scipy(built):
     ref, _, _ = _files(built["folders"]["ChaserBody"], "ChaserBody")
-    m = 1402.0
-    y = np.array([7078137.0, -10.0, 0.0, 0.0, 7504.3, 0.0])          # the FMU's start values
+    start = _chaser_start(built)
+    m = start["m"]
+    y = np.concatenate([start["r0"], start["v0"]])                 # the FMU's start values
     t_all, r_all = [0.0], [y[:3]]
     for t0, t1, F, _, Ftc in CHASER_SEGMENTS:                      # force piecewise constant
         a = (np.array(F) + np.array(Ftc)) / m
@@ -160,40 +196,50 @@ def test_chaser_reference_orbit_under_the_burns_matches_scipy(built):
 
 
 def test_chaser_reference_spin_up_and_stop_about_z(built):
-    """0-360 s: rotation about the principal axis z only, so Euler's equation is linear,
-    omega_z = int T_z dt / I_z, and the attitude is q = (cos(theta/2), 0, 0, sin(theta/2)) with
-    theta = int omega_z dt (0.2 N m for 60 s, then -0.2 N m: theta = 0.2 * 60^2 / 1631 rad).
+    """0-360 s: the start rate (0, 0, w0) (the Ariane-4 case: the line of sight's orbital rate)
+    and +-0.2 N m about the principal axis z only (240-360 s), so Euler's equation is linear,
+    omega_z = w0 + int T_z dt / I_z, omega_x stays 0, and the attitude is
+    q0 (x) (cos(theta/2), 0, 0, sin(theta/2)) with theta = int omega_z dt = w0 t + 0.2 * 60^2 / 1631
+    at 360 s.
 
-    omega is linear in t, which RK4 integrates exactly (1e-15).  The attitude carries the RK4
-    truncation error of q' = q (x) (0, omega)/2 with omega = alpha t: about h^5 alpha omega^3 / 120
-    = 4e-13 per 1 s step (alpha = 1.2e-4 rad/s^2, omega <= 7.4e-3 rad/s), 5e-11 over the 120
-    spinning steps: tolerance 1e-9."""
+    omega is piecewise linear in t, which RK4 integrates exactly (1e-15).  The attitude carries
+    the RK4 truncation error of q' = q (x) (0, omega)/2: about h^5 alpha omega^3 / 120 = 4e-13 per
+    1 s step while spinning up (alpha = 1.2e-4 rad/s^2, omega <= 8.4e-3 rad/s), h^5 omega^5 / 1920
+    otherwise: tolerance 1e-9."""
     ref, _, _ = _files(built["folders"]["ChaserBody"], "ChaserBody")
+    start = _chaser_start(built)
+    assert start["w0"][0] == start["w0"][1] == 0.0 and start["offdiag"] == [0.0, 0.0, 0.0]
+    w0, I_z = start["w0"][2], start["I"][2]
     t = ref["time"]
     k = t <= 360.0
-    expected = _chaser_expected_rates(t)
-    np.testing.assert_allclose(ref["omega_CN_C.z"][k], expected["z"][k], rtol=0, atol=1e-15)
+    spin = np.zeros_like(t)
+    for t0, t1, _, T, _ in CHASER_SEGMENTS:
+        spin += T[2] * (np.clip(t, t0, t1) - t0) / I_z
+    np.testing.assert_allclose(ref["omega_CN_C.z"][k], (w0 + spin)[k], rtol=0, atol=1e-15)
     assert np.all(ref["omega_CN_C.x"][k] == 0.0)
-    theta = 0.2 * 60.0 ** 2 / 1631.0
+    theta = w0 * 360.0 + 0.2 * 60.0 ** 2 / I_z
+    q = _quat_mul(start["q0"], [math.cos(theta / 2), 0.0, 0.0, math.sin(theta / 2)])
     i360 = int(np.flatnonzero(t == 360.0)[0])
-    assert abs(ref["q_CN_w"][i360] - math.cos(theta / 2)) < 1e-9
-    assert abs(ref["q_CN_z"][i360] - math.sin(theta / 2)) < 1e-9
+    assert abs(ref["q_CN_w"][i360] - q[0]) < 1e-9
+    assert abs(ref["q_CN_z"][i360] - q[3]) < 1e-9
 
 
 def test_chaser_reference_spin_up_and_stop_about_x_after_z(built):
-    """360-420 s: +-0.1 N m about body x starting from rest (after the z rotation), again a
-    single-principal-axis rotation: omega_x = int T_x dt / I_x, omega_z stays 0, and the final
-    attitude is q_z(theta_z) (x) q_x(theta_x) with theta_x = 0.1 * 30^2 / 2128 rad (RK4
-    truncation of the attitude as in the z test: tolerance 1e-9)."""
+    """360-420 s: +-0.1 N m about body x while the chaser turns about z at its start rate: the
+    torque-free coupling of Euler's equations (I_xx = I_yy != I_zz) turns the transverse rate,
+    so the truth is scipy's DOP853 on Euler's equations and the quaternion kinematics from the
+    start values, over the whole 600 s.  The rates' RK4 error is negligible (their rates of
+    change are at most 5e-5 rad/s^2); the attitude's is that of the z test: tolerance 1e-9 on
+    the quaternion, 1e-13 rad/s on the rates."""
     ref, _, _ = _files(built["folders"]["ChaserBody"], "ChaserBody")
-    t = ref["time"]
-    expected = _chaser_expected_rates(t)
-    np.testing.assert_allclose(ref["omega_CN_C.x"], expected["x"], rtol=0, atol=1e-15)
-    np.testing.assert_allclose(ref["omega_CN_C.z"], expected["z"], rtol=0, atol=1e-14)
-    theta_z, theta_x = 0.2 * 60.0 ** 2 / 1631.0, 0.1 * 30.0 ** 2 / 2128.0
-    q = Rotation.from_rotvec([0, 0, theta_z]) * Rotation.from_rotvec([theta_x, 0, 0])
-    x, y, z, w = q.as_quat()
-    assert abs(ref["q_CN_w"][-1] - w) < 1e-9 and abs(ref["q_CN_z"][-1] - z) < 1e-9
+    start = _chaser_start(built)
+    assert start["offdiag"] == [0.0, 0.0, 0.0]
+    w, q = _chaser_attitude_by_scipy(start, ref["time"])
+    np.testing.assert_allclose(ref["omega_CN_C.x"], w[:, 0], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(ref["omega_CN_C.z"], w[:, 2], rtol=0, atol=1e-13)
+    assert np.max(np.abs(ref["omega_CN_C.x"])) > 1e-3            # the x pulse acted
+    np.testing.assert_allclose(ref["q_CN_w"], q[:, 0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ref["q_CN_z"], q[:, 3], rtol=0, atol=1e-9)
 
 
 def test_controller_reference_errors_follow_the_geometry(built):
@@ -215,8 +261,12 @@ def test_controller_reference_errors_follow_the_geometry(built):
     eps_a = (q_c.inv() * q_t).magnitude()
     np.testing.assert_allclose(ref["distance_m"][1:], dist[:-1], rtol=1e-13)
     np.testing.assert_allclose(ref["eps_r"][1:], (dist[:-1] - 10.0) / 10.0, rtol=0, atol=1e-13)
-    # cosine law (default pointing_law 0, theta_d = 0): eps_theta = 1 - u_r . m (eq 36)
-    np.testing.assert_allclose(ref["eps_theta"][1:], 1.0 - np.cos(psi[:-1]), rtol=0, atol=1e-12)
+    # the start parameters' law (the Ariane-4 case: pointing_law 2, the vector law, theta_d = 0):
+    # eps_theta = |m x u_r| = sin(psi)
+    md = read_model_description(str(built["out"] / "PdController.fmu"))
+    law = {v.name: v.start for v in md.modelVariables}["pointing_law"]
+    assert law == "2"
+    np.testing.assert_allclose(ref["eps_theta"][1:], np.sin(psi[:-1]), rtol=0, atol=1e-12)
     np.testing.assert_allclose(ref["pointing_angle_deg"][1:], np.degrees(psi[:-1]), rtol=0,
                                atol=1e-6)
     np.testing.assert_allclose(ref["eps_a_deg"][1:], np.degrees(eps_a[:-1]), rtol=0, atol=1e-6)

@@ -17,6 +17,9 @@ in its ``parameter_set``) and starts every connection at 0.0 at its first step (
 initial outputs instead: a zero quaternion is refused by our controller, fmi2Error), and labels
 each row with the start time of its step (shifted).  Each engine's parameters are read back
 after the run (all 75 values of ariane4's .ssv files): equal to the files, or the run fails.
+The FMUs' start values are ariane4's (docs/fmu_interface.md), so the same read-back on
+ariane4_paper, whose controller.ssv differs from them, shows that each engine applies the sets
+(``test_engine_applies_the_parameter_sets_of_a_case_other_than_the_start_values``).
 
 The FMUs take what engines give them at initialisation
 (``test_fmus_initialise_with_zero_loop_inputs_and_refuse_them_at_the_first_step``): an input may
@@ -79,6 +82,9 @@ sys.path.insert(0, str(REPO))
 from tools.engines import SCHEME, WORKAROUNDS, EngineError, run_isolated  # noqa: E402
 
 ARIANE4 = REPO / "ssp" / "ariane4.ssp"
+#: a case whose .ssv values differ from the FMUs' start values (which are ariane4's): shows
+#: that an engine applies the parameter sets
+ARIANE4_PAPER = REPO / "ssp" / "ariane4_paper.ssp"
 STOP_TIME = 600.0
 OUTPUTS = [
     "target.omega_TN_T.x", "target.omega_TN_T.y", "target.omega_TN_T.z", "target.omega_norm_deg_s",
@@ -141,6 +147,39 @@ def test_jacobi_engine_equals_our_jacobi_bitwise(runs, engine):
     assert res.parameters_checked == ours.parameters_checked == in_files > 0
     for name in OUTPUTS:
         np.testing.assert_array_equal(res.values[name], ours.values[name], err_msg=f"{engine}: {name}")
+
+
+def _differing_from_the_start_values(archive: Path) -> list[str]:
+    import tempfile
+
+    from fmpy import read_model_description
+
+    from tools.engines import read_ssp
+    differ = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for comp in read_ssp(archive, tmp).components.values():
+            start = {v.name: v.start for v in read_model_description(str(comp.fmu)).modelVariables}
+            differ += [f"{comp.name}.{k}" for k, v in comp.parameters.items() if float(start[k]) != float(v)]
+    return differ
+
+
+@pytest.mark.parametrize("engine", ["ours-jacobi", "libcosim", "ecos", "fmpy-ssp"])
+def test_engine_applies_the_parameter_sets_of_a_case_other_than_the_start_values(engine):
+    """The FMUs' start values are ariane4's (docs/fmu_interface.md), so reading ariane4's
+    parameters back cannot tell an applied .ssv from a default: on ariane4_paper, whose
+    controller.ssv differs from them, every .ssv value read back from the engine after 5 s equals
+    the file (tools/engines.py raises otherwise)."""
+    missing = _ecos_missing() if engine == "ecos" else None
+    if missing and os.environ.get("CI"):
+        pytest.fail(f"ecospy cannot be imported in CI (.ci/run installs libtbb12): {missing}")
+    if missing:
+        pytest.skip(f"ecospy cannot be imported (Debian libtbb12 missing?): {missing}")
+    differ = _differing_from_the_start_values(ARIANE4_PAPER)
+    assert {"controller.pointing_law", "controller.tau_m2", "controller.tau_m4", "controller.tau_m5"} <= set(differ)
+    res = run_isolated(engine, ARIANE4_PAPER, ["controller.distance_m"], 5.0)
+    in_files = sum(f.read_text().count("<ssv:Parameter ")
+                   for f in (REPO / "ssp" / "ariane4_paper" / "resources").glob("*.ssv"))
+    assert res.parameters_checked == in_files == 75
 
 
 @pytest.mark.parametrize("engine", ["libcosim", "ecos"])
@@ -371,13 +410,30 @@ def test_ecos_command_line_a_cpp_host_runs_the_ssp(tmp_path):
     col = header.index
     assert [float(r[col("time")]) for r in table] == list(np.arange(0.0, STOP_TIME + 1.0))
     # every .ssv value is in ecos's record of the parameters, as the file gives it (printed
-    # with 6 decimals); pointing_law = 2 is not the FMU's default
+    # with 6 decimals); the FMUs' start values are this case's (docs/fmu_interface.md), so that
+    # the command line applies a parameter set is shown on ariane4_paper below
     from tools.engines import read_ssp
     for comp in read_ssp(ARIANE4, tmp_path / "read").components.values():
         for var, value in comp.parameters.items():
             expected = str(value) if isinstance(value, int) else f"{value:.6f}"     # Integer: as is
             assert table[0][col(f"{comp.name}.{var}")] == expected, f"{comp.name}.{var}"
     assert table[-1][col("controller.pointing_law")] == "2"
+    # --parameterSet applies a case whose values are not the FMUs' start values: ariane4_paper
+    # (the cosine law, tau_m2 = 2000 s, tau_m4 = 2 s; start values: the vector law, 12 s, 10 s)
+    paper = tmp_path / "paper"
+    paper.mkdir()
+    # (--stopTime 100: ecospy 0.7.2's ecos dies of SIGFPE at --stopTime 5, on ariane4 too; 50 and 100 run)
+    proc = subprocess.run([str(exe), "simulate", "--path", str(ARIANE4_PAPER), "--stopTime", "100",
+                           "--stepSize", "1", "--parameterSet", "ariane4_paper", "-l", "warn"], capture_output=True,
+                          text=True, cwd=paper, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    (result,) = paper.glob("*.csv")
+    with open(result) as f:
+        rows = [[x.strip() for x in row] for row in csv.reader(f)]
+    header = [h.split("[")[0].replace("::", ".") for h in rows[0]]
+    last = dict(zip(header, rows[-1]))
+    assert (last["controller.pointing_law"], last["controller.tau_m2"], last["controller.tau_m4"]) == (
+        "0", "2000.000000", "2.000000")
     # the outputs after each step: our Jacobi doubles printed as ecos prints them, equal
     # character for character (glibc's and Python's conversions are both correctly rounded)
     for name in OUTPUTS:

@@ -4,9 +4,13 @@ VDMCheck2 (Maven Central ``org.into-cps.vdmcheck.fmi2:vdmcheck2:1.1.3``) is the 
 written as a formal VDM-SL model, evaluated by VDMJ on the model description after an FMI 2.0
 XML Schema check; ``tools/vdmcheck.py`` fetches it with Maven into ``build/`` and runs it.
 The truth is the checker's own verdict: "No errors found." for every FMU we build from the
-current sources and every FMU file we ship (``fmus/``, the cross-check folders, the FMUs inside
+current sources and every FMI 2.0 FMU file we ship (``fmus/``, the cross-check folders, the
+system FMUs of ``fmus/systems/`` when ``make system-fmus`` has built them, the FMUs inside
 ``ssp/*.ssp``), and a rejection of copies of our FMU with a known defect (negative controls:
-that the checker runs and can say no).
+that the checker runs and can say no).  VDMCheck2 is an FMI 2.0 checker: each shipped FMU's
+``fmiVersion`` (its modelDescription.xml) decides; for the FMI 3.0 FMUs (``fmus/fmi3/``, inside
+``ssp/ariane4_fmi3.ssp``) no checker is run (docs/interop.md: VDMCheck3 is not on Maven Central),
+and the test says so, one skipped test per FMU.
 
 Skipped (with the reason) when ``java`` or ``mvn`` is missing, unless the environment variable
 CI is set: then the test fails (.ci/run installs Debian's default-jre-headless and maven).
@@ -14,8 +18,10 @@ CI is set: then the test fails (.ci/run installs Debian's default-jre-headless a
 from __future__ import annotations
 
 import hashlib
+import io
 import os
 import re
+import xml.etree.ElementTree as ET
 import zipfile
 from datetime import datetime, timedelta, timezone
 from pathlib import Path
@@ -31,24 +37,42 @@ REPO = Path(__file__).resolve().parents[1]
 FMI2_DATE = re.compile(r"^\d{4}-\d{2}-\d{2}T\d{2}:\d{2}:\d{2}Z$")
 
 
-def _shipped_fmus() -> dict[str, list[str]]:
-    """{sha256: [where it is, ...]} of every FMU file of fmus/, its cross-check folders and inside
-    the SSP archives (the SSPs and cross-check folders hold byte copies: each content once)."""
+def _fmi_version(data: bytes) -> str:
+    """The ``fmiVersion`` attribute of an FMU's modelDescription.xml (FMI 2.0 and 3.0 alike)."""
+    with zipfile.ZipFile(io.BytesIO(data)) as fmu:
+        return ET.fromstring(fmu.read("modelDescription.xml")).get("fmiVersion", "")
+
+
+def _shipped_fmus() -> tuple[dict[str, list[str]], dict[str, str]]:
+    """({sha256: [where it is, ...]}, {sha256: fmiVersion}) of every FMU file of fmus/ (with
+    fmus/fmi3/ and the system FMUs of fmus/systems/), its cross-check folders and inside the SSP
+    archives (the SSPs and cross-check folders hold byte copies: each content once)."""
     found: dict[str, list[str]] = {}
-    for path in sorted((REPO / "fmus").glob("*.fmu")) + sorted((REPO / "fmus" / "cross-check")
-                                                               .rglob("*.fmu")):
-        found.setdefault(hashlib.sha256(path.read_bytes()).hexdigest(), []).append(
-            str(path.relative_to(REPO)))
+    versions: dict[str, str] = {}
+
+    def add(data: bytes, where: str) -> None:
+        digest = hashlib.sha256(data).hexdigest()
+        if digest not in found:
+            versions[digest] = _fmi_version(data)
+        found.setdefault(digest, []).append(where)
+
+    fmus = REPO / "fmus"
+    for path in (sorted(fmus.glob("*.fmu")) + sorted((fmus / "systems").glob("*.fmu"))
+                 + sorted((fmus / "fmi3").glob("*.fmu")) + sorted((fmus / "cross-check").rglob("*.fmu"))):
+        add(path.read_bytes(), str(path.relative_to(REPO)))
     for ssp in sorted((REPO / "ssp").glob("*.ssp")):
         with zipfile.ZipFile(ssp) as archive:
             for name in archive.namelist():
                 if name.endswith(".fmu"):
-                    digest = hashlib.sha256(archive.read(name)).hexdigest()
-                    found.setdefault(digest, []).append(f"{ssp.relative_to(REPO)}!{name}")
-    return found
+                    add(archive.read(name), f"{ssp.relative_to(REPO)}!{name}")
+    return found, versions
 
 
-SHIPPED = _shipped_fmus()
+SHIPPED_ALL, FMI_VERSION = _shipped_fmus()
+#: the FMI 2.0 FMUs, which VDMCheck2 checks
+SHIPPED = {d: w for d, w in SHIPPED_ALL.items() if FMI_VERSION[d] == "2.0"}
+#: the FMI 3.0 FMUs, for which no checker is run
+SHIPPED_FMI3 = {d: w for d, w in SHIPPED_ALL.items() if FMI_VERSION[d] == "3.0"}
 
 
 @pytest.fixture(scope="session")   # session: set up before the session fixture project_fmus
@@ -134,6 +158,22 @@ def test_vdmcheck_finds_no_errors_in_every_shipped_fmu(launcher, digest, tmp_pat
     else:
         path = REPO / first
     _assert_passes(path, ", ".join(where))
+
+
+def test_every_shipped_fmu_is_fmi_2_or_3():
+    """Each shipped FMU is checked (FMI 2.0) or reported as unchecked (FMI 3.0), none forgotten."""
+    other = {SHIPPED_ALL[d][0]: v for d, v in FMI_VERSION.items() if v not in ("2.0", "3.0")}
+    assert other == {}
+
+
+@pytest.mark.parametrize("digest", sorted(SHIPPED_FMI3) or [None],
+                         ids=[SHIPPED_FMI3[d][0] for d in sorted(SHIPPED_FMI3)] or ["none-built"])
+def test_no_checker_is_run_on_the_fmi3_fmus(digest):
+    if digest is None:
+        pytest.skip("no FMI 3.0 FMU built (make fmus3 ssp)")
+    pytest.skip(f"FMI 3.0 (fmiVersion {FMI_VERSION[digest]}): no checker is run on "
+                f"{', '.join(SHIPPED_FMI3[digest])}; VDMCheck2 checks FMI 2.0 only and VDMCheck3 is "
+                "not on Maven Central (docs/interop.md, Conformance checkers)")
 
 
 NEGATIVE_CONTROLS = {

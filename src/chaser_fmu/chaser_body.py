@@ -7,10 +7,11 @@ import math
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from eddybrake import orbit, rigid_body
+from eddybrake import rigid_body
 from eddybrake.bodies import ChaserModel, osculating_aei
 from eddybrake.vec import norm, quat_normalize
 from fmu_common import FINITE, NON_NEGATIVE, POSITIVE, FmuSlave, symmetric_tensor
+from fmu_common.cases import start_values, start_vector
 
 DEG = 180.0 / math.pi
 INERTIA_NAMES = ("xx", "yy", "zz", "xy", "xz", "yz")
@@ -29,28 +30,36 @@ class ChaserBody(FmuSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         add, vec = self.add_real, self.add_vector
+        # parameter start values: the Ariane-4 case of ssp/ariane4 (its chaser.ssv sets every
+        # parameter; fmu_common.cases, one declaration with ssp/make_cases.py)
+        s = start_values("chaser")
         # --- parameters: body (Agora, seed 000 sec. IV.D)
-        add("mass_kg", "parameter", 1402.0, "kg", "chaser mass", check=POSITIVE)
-        for c, v in zip(INERTIA_NAMES, (2128.0, 2128.0, 1631.0, 0.0, 0.0, 0.0)):
-            add(f"inertia_C_{c}", "parameter", v, "kg.m2",
+        add("mass_kg", "parameter", s["mass_kg"], "kg", "chaser mass", check=POSITIVE)
+        for c in INERTIA_NAMES:
+            add(f"inertia_C_{c}", "parameter", s[f"inertia_C_{c}"], "kg.m2",
                 f"chaser inertia tensor about its COG, body axes C, component {c}", check=FINITE)
-        add("mu_m3_s2", "parameter", orbit.MU_EARTH, "m3/s2",
+        add("mu_m3_s2", "parameter", s["mu_m3_s2"], "m3/s2",
             "gravitational parameter of the Earth (0 switches point-mass gravity off)", check=NON_NEGATIVE)
-        add("internal_step_s", "parameter", 1.0, "s",
+        add("internal_step_s", "parameter", s["internal_step_s"], "s",
             "largest RK4 step inside one communication step", check=POSITIVE)
         # --- parameters: coil (baseline of seed 000 sec. II: a = 1.65 m, 500 turns, 115 A)
-        vec("coil_offset_C", "parameter", (0.0, 0.0, 0.0), "m", "coil centre relative to the chaser COG, body axes C")
-        vec("coil_axis_C", "parameter", (1.0, 0.0, 0.0), "1", "coil axis (normalised by the FMU), body axes C")
-        add("coil_radius_m", "parameter", 1.65, "m", "coil radius a", check=POSITIVE)
-        add("coil_turns", "parameter", 500.0, "1", "number of turns N", check=POSITIVE)
-        add("coil_current_A", "parameter", 115.0, "A", "coil current I (positive: moment along +axis)", check=FINITE)
-        # --- parameters: initial state (default: 10 m behind a target on a 700 km equatorial orbit)
-        vec("r0_CN_N", "parameter", (7078137.0, -10.0, 0.0), "m", "initial position of the chaser COG, ECI")
-        vec("v0_CN_N", "parameter", (0.0, 7504.3, 0.0), "m/s", "initial velocity of the chaser COG, ECI")
-        for c, v in zip("wxyz", (1.0, 0.0, 0.0, 0.0)):
-            add(f"q0_CN_{c}", "parameter", v, "1",
+        vec("coil_offset_C", "parameter", start_vector(s, "coil_offset_C"), "m",
+            "coil centre relative to the chaser COG, body axes C")
+        vec("coil_axis_C", "parameter", start_vector(s, "coil_axis_C"), "1",
+            "coil axis (normalised by the FMU), body axes C")
+        add("coil_radius_m", "parameter", s["coil_radius_m"], "m", "coil radius a", check=POSITIVE)
+        add("coil_turns", "parameter", s["coil_turns"], "1", "number of turns N", check=POSITIVE)
+        add("coil_current_A", "parameter", s["coil_current_A"], "A", "coil current I (positive: moment along +axis)",
+            check=FINITE)
+        # --- parameters: initial state (Ariane-4 case: on the target's 700 km equatorial orbit,
+        # 10 m behind it, the coil axis on the line of sight, turning with it)
+        vec("r0_CN_N", "parameter", start_vector(s, "r0_CN_N"), "m", "initial position of the chaser COG, ECI")
+        vec("v0_CN_N", "parameter", start_vector(s, "v0_CN_N"), "m/s", "initial velocity of the chaser COG, ECI")
+        for c in "wxyz":
+            add(f"q0_CN_{c}", "parameter", s[f"q0_CN_{c}"], "1",
                 f"initial attitude quaternion of C relative to N, component {c} (scalar first)", check=FINITE)
-        vec("omega0_CN_C", "parameter", (0.0, 0.0, 0.0), "rad/s", "initial angular velocity of C relative to N, body axes C")
+        vec("omega0_CN_C", "parameter", start_vector(s, "omega0_CN_C"), "rad/s",
+            "initial angular velocity of C relative to N, body axes C")
         # --- inputs
         vec("F_man_N", "input", (0.0, 0.0, 0.0), "N", "maneuver force (thrusters), ECI", check=FINITE)
         vec("T_man_C", "input", (0.0, 0.0, 0.0), "N.m", "maneuver torque, chaser body axes C", check=FINITE)
@@ -76,8 +85,8 @@ class ChaserBody(FmuSlave):
         # current or a chaser mass can change over a run; here they keep their initial values),
         # so that every connection goes from an output to an input (docs/fmu_interface.md)
         add("coil_ampere_turns_A", "output", 0.0, "A", "ampere-turns N I of the coil")
-        add("coil_loop_radius_m", "output", 1.65, "m", "coil radius a (for the target's field model)")
-        add("mass_out_kg", "output", 1402.0, "kg", "chaser mass (for the controller)")
+        add("coil_loop_radius_m", "output", s["coil_radius_m"], "m", "coil radius a (for the target's field model)")
+        add("mass_out_kg", "output", s["mass_kg"], "kg", "chaser mass (for the controller)")
         for c in INERTIA_NAMES:
             add(f"inertia_out_C_{c}", "output", 0.0, "kg.m2",
                 f"chaser inertia, body axes C, component {c} (for the controller)")

@@ -31,6 +31,7 @@ from eddybrake import orbit
 from eddybrake.guidance import (EPS_R_DOT_MODES, INACCURACY_MODES, POINTING_LAWS, Controller,
                                 ControllerParams, Sensed)
 from fmu_common import FINITE, NON_NEGATIVE, POSITIVE, FmuSlave, Range
+from fmu_common.cases import start_values, start_vector
 
 #: Tolerance on the norm of the coil axis and of the attitude quaternions (|n - 1| <= tol).
 UNIT_NORM_TOL = 1e-6
@@ -60,38 +61,43 @@ class PdController(FmuSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        d = ControllerParams()   # the core's defaults (Ariane-4 case study times)
+        # parameter start values: the Ariane-4 case of ssp/ariane4 (its controller.ssv;
+        # fmu_common.cases, one declaration with ssp/make_cases.py) where it sets the parameter,
+        # the core's defaults otherwise; the chaser inputs start at the case's chaser values
+        s = start_values("controller")
+        chaser = start_values("chaser")
+        d = ControllerParams()   # the core's defaults
         # ---------------------------------------------------------------- parameters
-        for i, tau in enumerate((d.tau_m1, d.tau_m2, d.tau_m3, d.tau_m4, d.tau_m5), start=1):
-            self.add_real(f"tau_m{i}", "parameter", tau, "s",
+        for i in range(1, 6):
+            self.add_real(f"tau_m{i}", "parameter", s[f"tau_m{i}"], "s",
                           f"characteristic time tau_m{i} of seed 000 eq (44), gain "
                           f"R_m{i} = 1/tau_m{i}{'^2' if i in (1, 4) else ''}; {_TAU_TEXT}",
                           check=POSITIVE)
-        self.add_real("desired_distance_m", "parameter", d.desired_distance_m, "m",
+        self.add_real("desired_distance_m", "parameter", s["desired_distance_m"], "m",
                       "desired distance d between chaser and target COG (seed 000 eq 35)",
                       check=POSITIVE)
-        self.add_real("desired_angle_rad", "parameter", d.desired_angle_rad, "rad",
+        self.add_real("desired_angle_rad", "parameter", s["desired_angle_rad"], "rad",
                       "desired angle theta_d between coil axis and line of sight (eq 36; signed "
                       "about +z of ECI for pointing_law 1; must be 0 for pointing_law 2)",
                       check=Range(-pi, pi))
-        self.add_real("delay_s", "parameter", d.delay_s, "s",
+        self.add_real("delay_s", "parameter", s["delay_s"], "s",
                       "pure delay tau of the executed maneuvers (seed 000 eq 47), any value >= 0",
                       check=NON_NEGATIVE)
-        self.add_real("chi_cm", "parameter", d.chi_cm, "1",
+        self.add_real("chi_cm", "parameter", s["chi_cm"], "1",
                       "RMS inaccuracy chi_cm of seed 000 eqs (45)-(46), in [0, 1/sqrt(3)]",
                       check=Range(0.0, 1.0 / sqrt(3.0)))
-        self.add_integer("seed", "parameter", d.seed,
+        self.add_integer("seed", "parameter", s["seed"],
                          "seed of the controller's random generator (eq 46 draws)")
-        self.add_integer("pointing_law", "parameter", 0,
+        self.add_integer("pointing_law", "parameter", s["pointing_law"],
                          "pointing law: 0 cosine (seed 000 eqs 36/38/41), 1 linear planar about "
                          "+z of ECI (eq 52/57), 2 vector (3D generalisation of eq 52)", lo=0, hi=2)
-        self.add_integer("eps_r_dot_mode", "parameter", 0,
+        self.add_integer("eps_r_dot_mode", "parameter", EPS_R_DOT_MODES.index(d.eps_r_dot_mode),
                          "reading of eq (37): 0 derivative of eq 35 (r.r_dot/(|r| d)), "
                          "1 literal |r_dot|/d", lo=0, hi=1)
-        self.add_integer("inaccuracy_mode", "parameter", 0,
+        self.add_integer("inaccuracy_mode", "parameter", INACCURACY_MODES.index(d.inaccuracy_mode),
                          "where chi acts: 0 on the gains R_m1..R_m5 (eq 44), 1 on the maneuvers "
                          "F_mc1, F_mc2, T_mc1 (eq 47)", lo=0, hi=1)
-        self.add_real("d_th_m", "parameter", d.d_th_m, "m",
+        self.add_real("d_th_m", "parameter", s["d_th_m"], "m",
                       "thruster lever arm d_th of the torque term of eq (42)", check=POSITIVE)
         # ---------------------------------------------------------------- inputs
         v_t = _N_ORBIT * _R_TARGET
@@ -110,15 +116,15 @@ class PdController(FmuSlave):
         self._add_quaternion("q_CN", "chaser attitude q_CN (maps chaser body C to N)")
         self.add_vector("omega_CN_C", "input", (0.0, 0.0, 0.0), "rad/s",
                         "sensed chaser body rate w.r.t. N, chaser body axes (C)")
-        self.add_real("chaser_mass_kg", "input", d.mass_kg, "kg",
+        self.add_real("chaser_mass_kg", "input", chaser["mass_kg"], "kg",
                       "chaser mass m_c (eqs 39, 40, 42), from the chaser FMU", check=POSITIVE)
         for name in _INERTIA:
             i, j = "xyz".index(name[0]), "xyz".index(name[1])
-            self.add_real(f"chaser_inertia_C_{name}", "input", d.inertia_C[i][j], "kg.m2",
+            self.add_real(f"chaser_inertia_C_{name}", "input", chaser[f"inertia_C_{name}"], "kg.m2",
                           f"chaser inertia tensor element I_{name} about the COG, chaser axes C "
                           "(eq 41); the six elements must form a positive definite matrix",
                           check=POSITIVE if i == j else FINITE)
-        self.add_vector("coil_axis_C", "input", (1.0, 0.0, 0.0), "1",
+        self.add_vector("coil_axis_C", "input", start_vector(chaser, "coil_axis_C"), "1",
                         f"coil axis (direction of the magnetic moment), unit vector in chaser "
                         f"axes C (|a| within {UNIT_NORM_TOL:g} of 1), from the chaser FMU")
         # ---------------------------------------------------------------- outputs

@@ -46,7 +46,7 @@ from pythonfmu3 import (Dimension, Fmi3Causality, Fmi3Initial, Fmi3Slave, Fmi3Sl
                         Fmi3StepResult, Fmi3Variability, Float64, Int32)
 from pythonfmu3 import String as String3
 
-from .slave import FMI_ERROR, STATUS_VARIABLE, FmuSlave
+from .slave import FMI_ERROR, STATUS_VARIABLE, FmuSlave, exact_decimal
 
 __all__ = ["Fmi3Slave", "FmuSlave3", "Float64Var", "Int32Var"]
 
@@ -71,6 +71,9 @@ class Float64Var(Float64):
 
     def to_xml(self):
         element = super().to_xml()
+        if element.get("start") is not None:   # pythonfmu3's %.16g does not always read back exactly
+            values = self.start if isinstance(self.start, (list, tuple)) else [self.start]
+            element.set("start", " ".join(exact_decimal(v) for v in values))
         if self.min is not None:
             element.set("min", f"{self.min:.16g}")
         if self.max is not None:

@@ -135,6 +135,14 @@ def rng_state_from_json(rng, state: Sequence) -> None:
     rng.setstate((version, tuple(internal), gauss_next))
 
 
+def exact_decimal(value: float) -> str:
+    """``value`` as pythonfmu writes a Real (``%.16g``) when that reads back to the same double,
+    else the shortest string that does (``repr``, 17 digits): a host that applies the model
+    description's start values gets the doubles the slave starts with."""
+    text = f"{float(value):.16g}"
+    return text if float(text) == float(value) else repr(float(value))
+
+
 class RealWithUnit(Real):
     """pythonfmu ``Real`` that also writes ``unit``, ``min`` and ``max`` into the XML."""
 
@@ -146,6 +154,8 @@ class RealWithUnit(Real):
     def to_xml(self):
         element = super().to_xml()
         real = element.find("Real")
+        if real.get("start") is not None:
+            real.set("start", exact_decimal(self.start))
         real.set("unit", self.unit)
         if self.min is not None:
             real.set("min", f"{self.min:.16g}")

@@ -12,12 +12,13 @@ import math
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from eddybrake import orbit, rigid_body
+from eddybrake import rigid_body
 from eddybrake.bodies import TargetModel, osculating_aei
 from eddybrake.eddy import validate_tensor
 from eddybrake.energy import energy_integrals_N
 from eddybrake.vec import norm, quat_normalize
 from fmu_common import FINITE, NON_NEGATIVE, POSITIVE, FmuSlave, Range, symmetric_tensor
+from fmu_common.cases import start_values, start_vector
 
 DEG = 180.0 / math.pi
 TENSOR_NAMES = ("xx", "yy", "zz", "xy", "xz", "yz")
@@ -39,26 +40,31 @@ class TargetBody(FmuSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         add, vec, integer = self.add_real, self.add_vector, self.add_integer
-        # --- parameters: body (defaults: Ariane-4 H10 upper stage, seed 000 sec. V.A)
-        add("mass_kg", "parameter", 2154.0, "kg", "target mass", check=POSITIVE)
-        for c, v in zip(TENSOR_NAMES, (28000.0, 28000.0, 3000.0, 0.0, 0.0, 0.0)):
-            add(f"inertia_T_{c}", "parameter", v, "kg.m2",
+        # parameter start values: the Ariane-4 case (H10 upper stage, seed 000 sec. V.A) of
+        # ssp/ariane4 where its target.ssv sets the parameter (fmu_common.cases, one declaration
+        # with ssp/make_cases.py), the FMU's own default otherwise
+        s = start_values("target")
+        # --- parameters: body
+        add("mass_kg", "parameter", s["mass_kg"], "kg", "target mass", check=POSITIVE)
+        for c in TENSOR_NAMES:
+            add(f"inertia_T_{c}", "parameter", s[f"inertia_T_{c}"], "kg.m2",
                 f"target inertia tensor about its COG, body axes T, component {c}", check=FINITE)
-        for c, v in zip(TENSOR_NAMES, (5.908e6, 5.908e6, 1.951e6, 0.0, 0.0, 0.0)):
-            add(f"tensor_T_{c}", "parameter", v, "S.m4",
+        for c in TENSOR_NAMES:
+            add(f"tensor_T_{c}", "parameter", s[f"tensor_T_{c}"], "S.m4",
                 f"magnetic tensor M (seed 000 eq 2), body axes T, component {c}", check=FINITE)
-        add("mu_eff", "parameter", 0.95, "1", "efficiency factor of the tensor, M_eff = mu_eff M (seed 000 eq 5)",
-            check=Range(0.0, 1.0))
-        add("mu_m3_s2", "parameter", orbit.MU_EARTH, "m3/s2",
+        add("mu_eff", "parameter", s["mu_eff"], "1",
+            "efficiency factor of the tensor, M_eff = mu_eff M (seed 000 eq 5)", check=Range(0.0, 1.0))
+        add("mu_m3_s2", "parameter", s["mu_m3_s2"], "m3/s2",
             "gravitational parameter of the Earth (0 switches gravity and gravity gradient off)", check=NON_NEGATIVE)
-        add("internal_step_s", "parameter", 1.0, "s", "largest RK4 step inside one communication step",
-            check=POSITIVE)
+        add("internal_step_s", "parameter", s["internal_step_s"], "s",
+            "largest RK4 step inside one communication step", check=POSITIVE)
         integer("gravity_on", "parameter", 1, "point-mass gravity: 1 on, 0 off", lo=0, hi=1)
-        integer("gravity_gradient_on", "parameter", 1, "gravity-gradient torque: 1 on, 0 off", lo=0, hi=1)
-        integer("coil_eddy_on", "parameter", 1, "eddy torque and force in the coil field: 1 on, 0 off", lo=0, hi=1)
-        integer("coil_field_model", "parameter", 0, "coil field: 0 exact circular loop, 1 dipole (seed 000 eq 72)",
+        integer("gravity_gradient_on", "parameter", s["gravity_gradient_on"], "gravity-gradient torque: 1 on, 0 off",
                 lo=0, hi=1)
-        integer("earth_field_model", "parameter", 0,
+        integer("coil_eddy_on", "parameter", 1, "eddy torque and force in the coil field: 1 on, 0 off", lo=0, hi=1)
+        integer("coil_field_model", "parameter", s["coil_field_model"],
+                "coil field: 0 exact circular loop, 1 dipole (seed 000 eq 72)", lo=0, hi=1)
+        integer("earth_field_model", "parameter", s["earth_field_model"],
                 "Earth-field eddy torque (seed 001 eq 50): 0 off, 1 aligned dipole, 2 IGRF-14", lo=0, hi=2)
         add("epoch_J2000_s", "parameter", 433339200.0, "s",
             "date at t = 0 for the IGRF, seconds of UTC since 2000-01-01 12:00 (JD 2451545.0); default "
@@ -70,14 +76,14 @@ class TargetBody(FmuSlave):
                 lo=0, hi=1)
         add("earth_dipole_A_m2", "parameter", 7.72e22, "A.m2", "Earth dipole moment magnitude (moment along -z_N)",
             check=NON_NEGATIVE)
-        # --- parameters: initial state (default: 700 km circular equatorial orbit, 10 deg/s)
-        vec("r0_TN_N", "parameter", (7078137.0, 0.0, 0.0), "m", "initial position of the target COG, ECI")
-        vec("v0_TN_N", "parameter", (0.0, 7504.3, 0.0), "m/s", "initial velocity of the target COG, ECI")
-        for c, v in zip("wxyz", (1.0, 0.0, 0.0, 0.0)):
-            add(f"q0_TN_{c}", "parameter", v, "1",
+        # --- parameters: initial state (Ariane-4 case: 700 km circular equatorial orbit, 5.8 deg/s per axis)
+        vec("r0_TN_N", "parameter", start_vector(s, "r0_TN_N"), "m", "initial position of the target COG, ECI")
+        vec("v0_TN_N", "parameter", start_vector(s, "v0_TN_N"), "m/s", "initial velocity of the target COG, ECI")
+        for c in "wxyz":
+            add(f"q0_TN_{c}", "parameter", s[f"q0_TN_{c}"], "1",
                 f"initial attitude quaternion of T relative to N, component {c} (scalar first)", check=FINITE)
-        w0 = math.radians(5.8)
-        vec("omega0_TN_T", "parameter", (w0, w0, w0), "rad/s", "initial angular velocity of T relative to N, body axes T")
+        vec("omega0_TN_T", "parameter", start_vector(s, "omega0_TN_T"), "rad/s",
+            "initial angular velocity of T relative to N, body axes T")
         # --- inputs from the chaser
         vec("coil_centre_N", "input", (7078137.0, -10.0, 0.0), "m", "coil centre at the start of the step, ECI",
             check=FINITE)
