@@ -11,9 +11,11 @@ What :class:`FmuSlave` adds to ``pythonfmu.Fmi2Slave``
   :meth:`FmuSlave.add_integer`.  Units and ranges end up in modelDescription.xml.
 * A validate-and-error pattern that never raises into pythonfmu.  A Python exception inside a
   pythonfmu 0.7 callback becomes ``fmi2Fatal`` and pythonfmu then releases the Python slave,
-  so the instance is dead.  Instead, every parameter and input is checked (finite, and inside
-  its range) at ``exitInitializationMode`` and, after the host changes it, before the next
-  ``doStep``.  A bad value is logged as ``"<instance>: parameter mass_kg must be > 0 kg, got
+  so the instance is dead.  Instead, every parameter is checked (finite, and inside its range,
+  then :meth:`FmuSlave.validate`) at ``exitInitializationMode`` and, after the host changes it,
+  before the next ``doStep``; every input before the first ``doStep`` and, after the host
+  changes it, before the next one (never at ``exitInitializationMode``: an engine may leave
+  the inputs of a loop unset or at zero there).  A bad value is logged as ``"<instance>: parameter mass_kg must be > 0 kg, got
   -5.0"`` with status error, the slave's ``fmi_status`` variable (value reference 0) becomes 3,
   and ``do_step`` returns False.  The FMU's status shim (``tools/fmi2_shim``) reads
   ``fmi_status`` and returns ``fmi2Error`` to the host.  Without the shim (e.g. the win64
@@ -133,6 +135,14 @@ def rng_state_from_json(rng, state: Sequence) -> None:
     rng.setstate((version, tuple(internal), gauss_next))
 
 
+def exact_decimal(value: float) -> str:
+    """``value`` as pythonfmu writes a Real (``%.16g``) when that reads back to the same double,
+    else the shortest string that does (``repr``, 17 digits): a host that applies the model
+    description's start values gets the doubles the slave starts with."""
+    text = f"{float(value):.16g}"
+    return text if float(text) == float(value) else repr(float(value))
+
+
 class RealWithUnit(Real):
     """pythonfmu ``Real`` that also writes ``unit``, ``min`` and ``max`` into the XML."""
 
@@ -144,6 +154,8 @@ class RealWithUnit(Real):
     def to_xml(self):
         element = super().to_xml()
         real = element.find("Real")
+        if real.get("start") is not None:
+            real.set("start", exact_decimal(self.start))
         real.set("unit", self.unit)
         if self.min is not None:
             real.set("min", f"{self.min:.16g}")
@@ -222,7 +234,13 @@ class FmuSlave(Fmi2Slave):
         self._pending_ranges: list = []                          # (attribute, Range) of inputs set
         self._lazy_stale = True                                  # lazy outputs need a refresh
         self._lazy_vrs: set = set()
+        self._initialized = False                                # exitInitializationMode passed
         resources = self.resources or ""
+        # pythonfmu 0.7 puts the resources folder in front of sys.path again at every
+        # fmi2Instantiate: one more entry per instance for the life of the process (a host that
+        # instantiates 10 000 times imports through 10 000 entries).  One is enough.
+        if resources and sys.path.count(resources) > 1:
+            sys.path.remove(resources)                           # the newest; the first stays
         self._status_shim = (sys.platform.startswith("linux")
                              and os.path.isfile(os.path.join(resources, SHIM_MARKER)))
         status = Integer(STATUS_VARIABLE, causality=Fmi2Causality.local,
@@ -349,15 +367,19 @@ class FmuSlave(Fmi2Slave):
 
     # ------------------------------------------------------------------ hooks for subclasses
     def initialize(self) -> None:
-        """Called once at exitInitializationMode after all parameters and inputs are valid:
-        set derived quantities and the initial outputs.  May raise ``ValueError``."""
+        """Called at exitInitializationMode after all parameters are valid (and at
+        enterInitializationMode when they already are): set derived quantities and the initial
+        outputs.  The inputs may be unset or invalid here (not checked yet): do not rely on
+        them, or only when they are valid.  May raise ``ValueError``."""
 
     def step(self, current_time: float, step_size: float) -> Optional[bool]:
         """Advance from ``current_time`` by ``step_size``; return False to discard the step."""
         raise NotImplementedError
 
     def validate(self) -> Optional[str]:
-        """Extra consistency check across variables; return an error message or None."""
+        """Extra consistency check across parameters (at initialisation and after a parameter
+        changed); return an error message or None.  Cross-input conditions belong in
+        :meth:`step`, where the inputs are used."""
         return None
 
     def get_model_state(self) -> dict:
@@ -428,15 +450,25 @@ class FmuSlave(Fmi2Slave):
                 pass
 
     def exit_initialization_mode(self):
+        # Parameters are checked here; inputs are not: an engine may leave an input that comes
+        # from a loop unset, or at zero, until the first doStep (a container FMU, fmpy.ssp).
+        # Every input is checked (finite, range) before the first doStep instead, where it is
+        # used, and the subclass checks its cross-input conditions there.
         self._lazy_stale = True
         self._dirty.clear()
-        if self._check(self._checks):
+        if self._check(self._parameter_attributes()):
             self._guarded("initialize", self.initialize)
+        self._inputs_set = self._inputs_unchecked = True
+        self._initialized = self.fmi_status < FMI_ERROR
         self._raise_without_shim()
 
+    def _parameter_attributes(self) -> list:
+        return [a for a, entry in self._checks.items() if entry[0] == "parameter"]
+
     def _quietly_valid(self) -> bool:
-        """Parameters and inputs in range and :meth:`validate` passes, without logging."""
-        for attribute, (kind, var_names, unit, check) in self._checks.items():
+        """Parameters in range and :meth:`validate` passes, without logging."""
+        for attribute in self._parameter_attributes():
+            kind, var_names, unit, check = self._checks[attribute]
             value = getattr(self, attribute)
             for v in (value if isinstance(value, list) else [value]):
                 if not check.contains(v):
@@ -703,6 +735,8 @@ class FmuSlave(Fmi2Slave):
             return self._in_ranges(pending)
         self._inputs_unchecked = self._nonfinite_input = False
         self._pending_ranges = []
+        if self._vr_get is None:             # no get/set yet (a doStep right after initialization)
+            self._build_vr_tables()
         d = self.__dict__
         total = 0.0
         for a in self._scalar_inputs:
@@ -725,9 +759,12 @@ class FmuSlave(Fmi2Slave):
 
     def _get_fmu_state(self) -> dict:
         state = {var.name: var.getter() for var in self.vars.values()}
+        # before initialization there is no model to save (a model left by an earlier run of
+        # this instance is stale: exitInitializationMode builds the model anew)
         state["__fmu_common__"] = {
             "time": self.time, "start_time": self.start_time, "stop_time": self.stop_time,
-            "error_reported": self._error_reported_in_step, "model": self.get_model_state(),
+            "error_reported": self._error_reported_in_step, "initialized": self._initialized,
+            "model": self.get_model_state() if self._initialized else None,
         }
         return state
 
@@ -741,7 +778,9 @@ class FmuSlave(Fmi2Slave):
         self.start_time = common["start_time"]
         self.stop_time = common["stop_time"]
         self._error_reported_in_step = common["error_reported"]
-        self._guarded("set_model_state", self.set_model_state, common["model"])
+        self._initialized = common.get("initialized", True)
+        if self._initialized:
+            self._guarded("set_model_state", self.set_model_state, common["model"])
 
     # ------------------------------------------------------------------ internals
     def _declare_checks(self, attribute, causality, var_names, unit, description, check):
