@@ -1,0 +1,89 @@
+"""The layers of docs/architecture.md hold: ``src/`` <- ``orchestrator/`` <- ``tools/`` <- ``bench/``.
+
+Every ``import`` in a layer's Python files (at module level or inside functions, parsed with
+``ast``, not executed) names only its own layer or a lower one.  A module is placed in a layer
+by where its file lives: ``src/<pkg>/`` (eddybrake, fmu_common, the FMU scripts), ``orchestrator/``,
+``tools/``, ``bench/``; the scripts of ``ssp/`` (make_cases.py) stand with ``tools/``.  Bare imports
+of a sibling script (``import cases_bench`` in bench/, run with its folder on ``sys.path``) count
+as the sibling's layer.  Third-party and standard-library modules belong to no layer.
+"""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+LAYERS = ["src", "orchestrator", "tools", "bench"]
+RANK = {name: i for i, name in enumerate(LAYERS)}
+# folder -> layer its .py files belong to
+FOLDERS = {"src": "src", "orchestrator": "orchestrator", "tools": "tools", "bench": "bench", "ssp": "tools"}
+
+
+def _files(folder):
+    return sorted(p for p in (REPO / folder).rglob("*.py") if ".venv" not in p.parts and "build" not in p.parts)
+
+
+def _module_layers():
+    """Top-level importable name -> layer (packages and scripts of every layer folder)."""
+    names = {"orchestrator": "orchestrator", "tools": "tools", "bench": "bench"}
+    for pkg in (REPO / "src").iterdir():
+        if pkg.is_dir() and any(pkg.glob("*.py")):
+            names[pkg.name] = "src"                        # eddybrake, fmu_common, chaser_fmu, ...
+            for script in pkg.glob("*.py"):                # FMU scripts import their siblings bare
+                names.setdefault(script.stem, "src")
+    for folder, layer in FOLDERS.items():
+        if folder == "src":
+            continue
+        for script in (REPO / folder).glob("*.py"):
+            if script.stem != "__init__":
+                names.setdefault(script.stem, layer)
+    return names
+
+
+def _imports(path):
+    """(line, module) of every absolute import in ``path``."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield node.lineno, alias.name
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            yield node.lineno, node.module
+
+
+def _violations():
+    names = _module_layers()
+    found = []
+    for folder, layer in FOLDERS.items():
+        for path in _files(folder):
+            for line, module in _imports(path):
+                target = names.get(module.split(".")[0])
+                if target is not None and RANK[target] > RANK[layer]:
+                    found.append(f"{path.relative_to(REPO)}:{line}: {layer} imports {module} ({target})")
+    return found
+
+
+def test_layer_map_names_every_package():
+    names = _module_layers()
+    for pkg in ("eddybrake", "fmu_common", "orchestrator", "tools", "bench"):
+        assert pkg in names
+    assert names["eddybrake"] == "src" and names["pack_ssp"] == "tools"
+
+
+def test_nothing_imports_upward():
+    bad = _violations()
+    assert not bad, "upward imports (docs/architecture.md, Layers):\n" + "\n".join(bad)
+
+
+def test_the_check_sees_an_upward_import(tmp_path, monkeypatch):
+    """The parser finds an import inside a function (the form the old validate.py -> tools one had)."""
+    f = tmp_path / "m.py"
+    f.write_text("def f():\n    from tools.pack_ssp import pack\n")
+    assert list(_imports(f)) == [(2, "tools.pack_ssp")]
+
+
+@pytest.mark.parametrize("layer", LAYERS)
+def test_every_layer_folder_exists(layer):
+    assert (REPO / layer).is_dir()
