@@ -210,11 +210,10 @@ def compare_with_cosim(ssp_path, results_csv) -> dict:
         For each quantity: ``max_abs_diff``, ``bound``, ``range`` (peak-to-peak of the
         co-simulated signal), ``ok``; and ``t``, ``cosim``, ``model`` arrays for plots.
     """
-    import csv
-    with open(results_csv) as f:
-        rows = list(csv.DictReader(f))
-    t = np.array([float(r["time"]) for r in rows])
-    co = {k: np.array([float(r[v]) for r in rows]) for k, v in COSIM_COLUMNS.items()}
+    from orchestrator.results_csv import read_columns
+    cols = read_columns(results_csv, COSIM_COLUMNS.values())
+    t = cols["time"]
+    co = {k: cols[v] for k, v in COSIM_COLUMNS.items()}
     from orchestrator.ssp import load
     h = float(load(ssp_path, check_fmus=False).step_size)
     model = simulate(ssp_path, t[-1], t_eval=t)

@@ -5,7 +5,6 @@ plotted; for systems that are not ours, :func:`plot_results` draws one overview 
 """
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -15,16 +14,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from orchestrator.results_csv import read_columns  # noqa: E402
+
 DEG = 180.0 / math.pi
-
-
-def read_csv(path: str | Path) -> dict[str, np.ndarray]:
-    with open(path, newline="") as f:
-        reader = csv.reader(f)
-        header = next(reader)
-        rows = [r for r in reader if len(r) == len(header)]
-    data = np.array(rows, dtype=float) if rows else np.zeros((0, len(header)))
-    return {h: data[:, i] for i, h in enumerate(header)}
 
 
 def _time_axis(t: np.ndarray):
@@ -57,7 +49,7 @@ def _panel(ax, x, series, ylabel, xlabel):
 
 
 def plot_results(csv_path: str | Path, out_dir: str | Path) -> list[Path]:
-    d = read_csv(csv_path)
+    d = read_columns(csv_path)
     out_dir = Path(out_dir)
     if "time" not in d or len(d["time"]) < 2:
         return []

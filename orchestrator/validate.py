@@ -40,6 +40,7 @@ if str(ROOT / "src") not in sys.path:
 
 from eddybrake import characteristic_times as ct  # noqa: E402
 from orchestrator import linear2d, nonlinear2d, sampled  # noqa: E402
+from orchestrator.results_csv import read_columns  # noqa: E402
 
 __all__ = ["Row", "rows_static", "rows_cosim", "rows_cases", "build", "main", "GridPoint", "GRID",
            "GRID_TEST", "make_variant", "run_ssp", "read_columns", "envelope_ratio", "grid_point",
@@ -562,18 +563,6 @@ def run_ssp(ssp, out_dir, stop, step=None, interval=None, conditions=True):
         args.append("--no-case-conditions")
     rc = run.main(args)
     return rc, json.loads((Path(out_dir) / "summary.json").read_text()), Path(out_dir) / "results.csv"
-
-
-def read_columns(csv_path, names):
-    """Columns of a results.csv as numpy arrays (plus 'time')."""
-    import csv
-    with open(csv_path, newline="") as f:
-        rd = csv.reader(f)
-        head = next(rd)
-        idx = [head.index(n) for n in ("time",) + tuple(names)]
-        rows = [[float(r[i]) for i in idx] for r in rd]
-    a = np.array(rows, dtype=float).reshape(-1, len(idx))
-    return {n: a[:, j] for j, n in enumerate(("time",) + tuple(names))}
 
 
 def envelope_ratio(t, y, period, detrend=True):

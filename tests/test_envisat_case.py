@@ -23,7 +23,7 @@ sys.path.insert(0, str(REPO / "tools"))
 import envisat_report as rep  # noqa: E402
 
 from orchestrator import run  # noqa: E402
-from orchestrator.plots import read_csv  # noqa: E402
+from orchestrator.results_csv import read_columns as read_csv  # noqa: E402
 from orchestrator.ssp import load  # noqa: E402
 
 D2R = math.pi / 180.0

@@ -96,10 +96,10 @@ def spin_period_fit(t_s, omega_norm_rad_s):
 
 
 def read_results(path):
-    """Columns of a results.csv as float arrays (orchestrator.plots.read_csv)."""
+    """Columns of a results.csv as float arrays (orchestrator.results_csv.read_columns)."""
     sys.path.insert(0, str(REPO))
-    from orchestrator.plots import read_csv
-    return read_csv(path)
+    from orchestrator.results_csv import read_columns
+    return read_columns(path)
 
 
 def _quat_to_dcm_np(q):
