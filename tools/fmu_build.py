@@ -16,7 +16,9 @@ Steps of :func:`build_fmu` (details in docs/fmu_build.md):
    sources) are shipped in ``resources/eddybrake/`` for this interpreter and platform; the C
    sources (``csrc/``) and modules built for other interpreters are not (an importing machine
    cannot rebuild them without a compiler and this Python's headers: where the shipped module
-   does not load it runs the pure-Python reference, src/eddybrake/compiled.py).
+   does not load it runs the pure-Python reference, src/eddybrake/compiled.py).  Offline tools
+   (``eddybrake/tensor_fem.py``, numpy/scipy; ``data/_make_igrf14.py``) and, in an FMI 2.0 FMU,
+   ``fmu_common/fmi3.py`` are left out: an FMU ships only what it runs (OFFLINE_RESOURCES).
 3. The linux64 binary is replaced by the status shim (tools/fmi2_shim/fmi2_status_shim.c,
    compiled with ``cc`` and cached in build/fmi2_shim/), which loads the untouched pythonfmu
    binary shipped next to it as ``pythonfmu-export.so``; ``documentation/index.html`` lists
@@ -122,6 +124,22 @@ def _is_compiled_module(name: str) -> bool:
     rest = name[len(CCORE_RESOURCES):]
     return rest.startswith("csrc/") or ("/" not in rest and rest.startswith("_c")
                                         and rest.endswith((".so", ".pyd", ".dylib")))
+
+
+#: Files of the project packages that no FMU runs: offline tools and generators (numpy/scipy or a
+#: source file the FMU does not have).  They are left out of ``resources/`` so that every module an
+#: FMU ships imports under its runtime with only the standard library (tests/test_fmu_resources.py).
+OFFLINE_RESOURCES = frozenset({
+    "resources/eddybrake/tensor_fem.py",          # offline FEM of the coil tensor (numpy, scipy)
+    "resources/eddybrake/data/_make_igrf14.py",   # writes data/igrf14.py from IGRF14.shc
+})
+#: FMI 3.0 support an FMI 2.0 FMU does not run (it needs pythonfmu3, shipped only in FMI 3.0 FMUs).
+FMI3_ONLY_RESOURCES = frozenset({"resources/fmu_common/fmi3.py"})
+
+
+def _offline(name: str, fmi3: bool = False) -> bool:
+    """True for an archive member that the FMU does not run (see OFFLINE_RESOURCES)."""
+    return name in OFFLINE_RESOURCES or (not fmi3 and name in FMI3_ONLY_RESOURCES)
 
 
 def compiled_modules(package: Path = SRC / "eddybrake") -> list[Path]:
@@ -474,7 +492,8 @@ def _repack(raw_fmu: Path, target: Path, default_experiment: Optional[dict],
                 name = info.filename
                 if name == "modelDescription.xml" or name.startswith("documentation/"):
                     continue
-                if "/__pycache__/" in name or name.endswith(".pyc") or _is_compiled_module(name):
+                if ("/__pycache__/" in name or name.endswith(".pyc") or _is_compiled_module(name)
+                        or _offline(name)):
                     continue
                 data = zin.read(name)
                 if shim_binary is not None and name == linux_binary:
@@ -618,7 +637,8 @@ def _build_fmu3_here(script: str, out_dir: str, validate: bool = True) -> Path:
             for info in zin.infolist():
                 name = info.filename
                 if (name == "modelDescription.xml" or "/__pycache__/" in name
-                        or name.endswith(".pyc") or _is_compiled_module(name)):
+                        or name.endswith(".pyc") or _is_compiled_module(name)
+                        or _offline(name, fmi3=True)):
                     continue
                 zout.writestr(name, zin.read(name))
             for module in ccore:      # this interpreter's build only, as build_fmu
