@@ -101,12 +101,6 @@ def check_state(state: Sequence[float], name: str = "state") -> State:
     return s
 
 
-def split_state(state: Sequence[float]) -> tuple[Vec3, Vec3, Quat, Vec3]:
-    """``(r_N, v_N, q_BN, omega_BN_B)`` of a 13-float state."""
-    s = tuple(state)
-    return s[0:3], s[3:6], s[6:10], s[10:13]  # type: ignore[return-value]
-
-
 def validate_mass(mass_kg: float, name: str = "mass_kg") -> float:
     """Return ``mass_kg`` as a float; ``ValueError`` unless finite and > 0 kg."""
     return positive_float(mass_kg, name, "kg")
