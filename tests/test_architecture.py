@@ -6,10 +6,15 @@ by where its file lives: ``src/<pkg>/`` (eddybrake, fmu_common, the FMU scripts)
 ``tools/``, ``bench/``; the scripts of ``ssp/`` (make_cases.py) stand with ``tools/``.  Bare imports
 of a sibling script (``import cases_bench`` in bench/, run with its folder on ``sys.path``) count
 as the sibling's layer.  Third-party and standard-library modules belong to no layer.
+
+The same parse keeps the code free of unused imports (pyflakes' F401, without pyflakes): a name an
+``import`` binds must be used in the module, listed in its ``__all__`` (a re-export) or marked
+``# noqa: F401`` on the statement; ``__init__.py`` files (package interfaces) are not checked.
 """
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -63,6 +68,59 @@ def _violations():
                 if target is not None and RANK[target] > RANK[layer]:
                     found.append(f"{path.relative_to(REPO)}:{line}: {layer} imports {module} ({target})")
     return found
+
+
+def _unused_imports(path):
+    """(line, name) of every name bound by an import of ``path`` and never used (see above)."""
+    text = path.read_text(encoding="utf-8")
+    tree = ast.parse(text, filename=str(path))
+    lines = text.splitlines()
+    bound = {}
+    for node in ast.walk(tree):
+        if not isinstance(node, (ast.Import, ast.ImportFrom)):
+            continue
+        if isinstance(node, ast.ImportFrom) and node.module == "__future__":
+            continue
+        statement = " ".join(lines[node.lineno - 1:node.end_lineno])
+        if re.search(r"#\s*noqa(?!:)|#\s*noqa:[^#]*F401", statement):
+            continue
+        for alias in node.names:
+            if alias.name != "*":
+                bound.setdefault(alias.asname or alias.name.split(".")[0], node.lineno)
+    used = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name):
+            used.add(node.id)
+        elif isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "__all__"
+                                                  for t in node.targets):
+            used.update(c.value for c in ast.walk(node.value) if isinstance(c, ast.Constant))
+        annotations = []
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            annotations = [a.annotation for a in node.args.args + node.args.kwonlyargs
+                           + node.args.posonlyargs] + [node.returns]
+        elif isinstance(node, (ast.AnnAssign, ast.arg)):
+            annotations = [node.annotation]
+        for a in annotations:                      # quoted annotations: "Path | None"
+            if isinstance(a, ast.Constant) and isinstance(a.value, str):
+                used.update(re.findall(r"[A-Za-z_]\w*", a.value))
+    return sorted((line, name) for name, line in bound.items() if name not in used)
+
+
+CHECKED = ["src", "orchestrator", "tools", "bench", "ssp", "tests"]
+
+
+def test_no_unused_imports():
+    bad = [f"{p.relative_to(REPO)}:{line}: '{name}' imported but unused"
+           for folder in CHECKED for p in _files(folder) if p.name != "__init__.py"
+           for line, name in _unused_imports(p)]
+    assert not bad, "\n".join(bad)
+
+
+def test_the_unused_import_check_sees_one(tmp_path):
+    f = tmp_path / "m.py"
+    f.write_text("import os\nimport sys  # noqa: F401\nfrom a import (b,\n    c)\nimport json\n"
+                 "__all__ = ['b']\ndef f(x: 'c') -> None:\n    return json\n")
+    assert _unused_imports(f) == [(1, "os")]
 
 
 def test_layer_map_names_every_package():

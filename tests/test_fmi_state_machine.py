@@ -26,7 +26,6 @@ run are in docs/interop.md.  A failing sequence k replays alone with
 """
 from __future__ import annotations
 
-import math
 import os
 import re
 import shutil

@@ -12,7 +12,6 @@ never a traceback.
 from __future__ import annotations
 
 import json
-import math
 import signal
 import subprocess
 import sys
