@@ -36,7 +36,7 @@ instrumentation).
 if installed in the venv, else cProfile): time in the physics core, in the FMU scripts and
 fmu_common, and in the master (with the native FMI calls it makes); then the functions with the
 most self and inclusive time, in us per macro step.  (py-spy's ``--native`` mode attributes
-Python frames less reliably here and slows the process 2-3x, so it is not used.)
+Python frames less reliably here and slows the process down, so it is not used.)
 
 Prints markdown to stdout.
 """

@@ -24,7 +24,7 @@ a shared machine hits every path alike):
 * ``fmpy``: the FMU through fmpy's wrapper methods ``FMU2Slave.setReal``, ``doStep``,
   ``getReal`` (new ctypes arrays and a Python status check on every call).
 
-Timing (:func:`_measure`): each call is timed with ``perf_counter`` (about 0.05 us per clock
+Timing (:func:`_measure`): each call is timed with ``perf_counter`` (the cost of one clock
 read is included); the N steps are cut into batches of 25, each batch keeps its fastest time
 over R repeats on fresh instances (instantiation not timed).  ``--no-shim-probe`` skips the
 subprocess that builds the FMUs without the status shim (``build_fmu(shim=False)``) and times
@@ -495,8 +495,8 @@ def format_tables(rows: list[dict]) -> str:
                  f"{r['raw_empty_call_us']:.1f} | {r['fmpy_wrapper_us']:.1f} | {shim} |")
     if any("shim_us" in r for r in rows):
         L += ["", "The shim column compares with FMUs built without the shim, timed in a separate "
-              "process at another moment: on a shared machine only indicative (three earlier runs on "
-              "this 2-core machine gave -1.5 .. +1.4 us per step and +0.03 .. +0.25 us per call)."]
+              "process at another moment: on a shared machine only indicative (compare several runs "
+              "of this benchmark before reading a difference of a few us into it)."]
     met = [r["fmu"] for r in rows if r["meets_15us"]]
     L += ["", f"Target: FMI layer <= {TARGET_US:g} us per FMU per step (raw path): "
           + ("met by all" if len(met) == len(rows) else f"met by {met or 'none'}")]

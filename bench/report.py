@@ -8,8 +8,8 @@ table goes into the report under a heading, after a header with the machine, the
 the date.  The text around the tables (targets, verdicts, where the time goes) is in
 ``bench/performance_notes.md`` and is copied in as it is.
 
-The full cases (Ariane-4 to 3 deg/s, Ariane-5 to 6 deg/s: ~6 and ~30 min) run only with
-``--full-cases``; their tables are kept in ``bench/full_cases.md`` (with the date they were
+The full cases (Ariane-4 to 3 deg/s, Ariane-5 to 6 deg/s) run only with ``--full-cases``; their
+tables (wall times included) are kept in ``bench/full_cases.md`` (with the date they were
 measured) and copied into every report.
 """
 from __future__ import annotations
@@ -75,7 +75,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=Path, default=REPO / "docs" / "performance.md")
     p.add_argument("--quick", action="store_true", help="fewer steps (a smoke run)")
     p.add_argument("--full-cases", action="store_true",
-                   help="also run the full Ariane-4 and Ariane-5 cases (~40 min) and keep their tables")
+                   help="also run the full Ariane-4 and Ariane-5 cases (long: their wall times are in bench/full_cases.md) and keep their tables")
     args = p.parse_args(argv)
     parts = ["# Performance", "",
              f"Measured {datetime.date.today().isoformat()} on {machine()}.",

@@ -38,7 +38,7 @@ class Condition:
 
     The expression is checked node by node against the grammar, its names are rewritten to
     ``env["component.variable"]`` and the checked tree is compiled to Python bytecode (evaluated
-    without builtins): about ten times faster than walking the tree at every step.  An
+    without builtins), so no step walks the tree.  An
     arithmetic error while evaluating (``x / 0``, ``sqrt(-1)``, an overflowing ``**``) raises
     :class:`ConditionError` naming the expression.
     """

@@ -13,8 +13,7 @@ One macro step of length ``h`` from ``t``:
 Values cross by value reference in one batched ``fmi2GetReal``/``fmi2SetReal`` call per
 component and step, on preallocated ctypes arrays (fmpy's ``getReal`` allocates per call), through
 bare ctypes prototypes of the three per-step functions whose arguments are ctypes objects made
-once (:meth:`_Slave.bind_step_calls`; fmpy's prototypes convert every argument on every call,
-0.5 us per call).
+once (:meth:`_Slave.bind_step_calls`; fmpy's prototypes convert every argument on every call).
 Every FMI status other than OK/warning stops the run with an :class:`FMUError` naming the FMU,
 the function, the time and the status.
 
