@@ -3,7 +3,8 @@
 No FMI, no master: the core objects the three FMUs wrap (:class:`eddybrake.guidance.Controller`,
 :class:`eddybrake.bodies.TargetModel`, :class:`eddybrake.bodies.ChaserModel`) are built from the
 same parameters - the FMUs' start values (their ``modelDescription.xml``) overridden by the SSP's
-resolved parameter values (``orchestrator.ssp.load``) - and stepped in a plain loop, in the order
+resolved parameter values (``orchestrator.ssp.load``) - by the same functions as the FMU scripts
+(``fmu_common.cores``), and stepped in a plain loop, in the order
 and with the data flow of the co-simulation (``orchestrator/master.py``, Gauss-Seidel):
 
 1. the controller senses the target's and the chaser's states at ``t`` and returns the maneuvers
@@ -19,8 +20,8 @@ cost is the physics plus a few microseconds of glue: the reference of the co-sim
 model descriptions for their start values but never calls or imports an FMU.
 
 Supported systems: the three-component system of ``ssp/make_cases.py`` (components
-``controller``, ``target``, ``chaser`` with exactly its connections, no unit conversion or
-linear transformation) and the one-component systems of the target alone (``envisat``,
+``controller``, ``target``, ``chaser`` with exactly the connections it writes into the SSD,
+``fmu_common.cases.connections``, no unit conversion or linear transformation) and the one-component systems of the target alone (``envisat``,
 ``flat_satellite_gg``): anything else is refused with a ``ValueError`` naming the difference.
 
     >>> from orchestrator.ssp import load
@@ -34,43 +35,21 @@ import math
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 
-from eddybrake import rigid_body
 from eddybrake.bodies import ChaserModel, TargetModel
-from eddybrake.guidance import (EPS_R_DOT_MODES, INACCURACY_MODES, POINTING_LAWS, Controller,
-                                ControllerParams, Sensed)
-from eddybrake.vec import norm, quat_normalize
+from eddybrake.guidance import Controller, Sensed
+from eddybrake.vec import norm
+from fmu_common import cases, cores, symmetric_tensor
 
 from .ssp import SystemStructure, fmu_variables
 
 _RAD2DEG = 180.0 / math.pi
-_TENSOR = ("xx", "yy", "zz", "xy", "xz", "yz")
-_COIL_FIELD = {0: "exact", 1: "dipole"}             # target_body.py's coil_field_model
-_EARTH_FIELD = {0: "off", 1: "dipole", 2: "igrf"}   # target_body.py's earth_field_model
 
 
-def _vec(base):
-    return [f"{base}.{c}" for c in "xyz"]
-
-
-def _quat(base):
-    return [f"{base}_{c}" for c in "wxyz"]
-
-
+_vec, _quat = cases.vec3, cases.quat4      # "r.x, r.y, r.z" and "q_w, q_x, q_y, q_z"
 #: The connections of the three-component system (start, variable, end, variable): the data
-#: flow hard-wired in :meth:`Monolithic.step` (``ssp/make_cases.py``, docs/fmu_interface.md).
-CONNECTIONS = frozenset(
-    [("chaser", v, "target", v) for b in ("coil_centre_N", "coil_velocity_N", "coil_axis_N", "omega_CN_N")
-     for v in _vec(b)]
-    + [("chaser", v, "target", v) for v in ("coil_ampere_turns_A", "coil_loop_radius_m")]
-    + [("target", v, "chaser", v) for b in ("F_tc_N", "T_tc_N") for v in _vec(b)]
-    + [("target", v, "controller", v) for b in ("r_TN_N", "v_TN_N", "omega_TN_T") for v in _vec(b)]
-    + [("target", v, "controller", v) for v in _quat("q_TN")]
-    + [("chaser", v, "controller", v) for b in ("r_CN_N", "v_CN_N", "omega_CN_C") for v in _vec(b)]
-    + [("chaser", v, "controller", v) for v in _quat("q_CN")]
-    + [("chaser", "mass_out_kg", "controller", "chaser_mass_kg")]
-    + [("chaser", f"inertia_out_C_{c}", "controller", f"chaser_inertia_C_{c}") for c in _TENSOR]
-    + [("chaser", f"coil_axis_out_C.{c}", "controller", f"coil_axis_C.{c}") for c in "xyz"]
-    + [("controller", v, "chaser", v) for b in ("F_man_N", "T_man_C") for v in _vec(b)])
+#: flow hard-wired in :meth:`Monolithic.step`, the list ``ssp/make_cases.py`` writes into the
+#: SSD (``fmu_common.cases.connections``, docs/fmu_interface.md).
+CONNECTIONS = frozenset((sc, sv, ec, ev) for sc, sv, ec, ev, _ in cases.connections())
 
 #: Variables :meth:`Monolithic.values` reports, named as the FMU outputs (``component.variable``).
 TARGET_RECORD = (_vec("target.r_TN_N") + _vec("target.v_TN_N") + _quat("target.q_TN")
@@ -87,8 +66,9 @@ THREE_BODY_RECORD = (TARGET_RECORD
 def component_values(structure: SystemStructure, name: str) -> SimpleNamespace:
     """Every variable of component ``name`` as its FMU would hold it before initialisation: the
     start values of its ``modelDescription.xml`` overridden by the SSP's parameter values (in the
-    FMU variable's unit, as ``orchestrator.ssp.load`` resolves them).  Attribute access uses the
-    variable name with ``.`` replaced by ``_`` (``r0_TN_N.x`` -> ``r0_TN_N_x``)."""
+    FMU variable's unit, as ``orchestrator.ssp.load`` resolves them), Real as float.  Attributes
+    as the FMU slave holds them (what ``fmu_common.cores`` reads): a vector ``r0_TN_N.x, .y, .z``
+    as the list ``r0_TN_N``, and each component also as ``r0_TN_N_x``."""
     comp = structure.components[name]
     variables, _ = fmu_variables(comp.fmu_path)
     values = {}
@@ -102,56 +82,35 @@ def component_values(structure: SystemStructure, name: str) -> SimpleNamespace:
         elif v.type == "Boolean":
             values[v.name] = str(v.start).lower() in ("true", "1")
     for p in comp.parameters.values():
-        values[p.name] = p.value
-    return SimpleNamespace(**{k.replace(".", "_"): val for k, val in values.items()})
-
-
-def _tensor(p, prefix):
-    g = lambda c: float(getattr(p, f"{prefix}_{c}"))  # noqa: E731
-    return ((g("xx"), g("xy"), g("xz")), (g("xy"), g("yy"), g("yz")), (g("xz"), g("yz"), g("zz")))
-
-
-def _v3(p, base):
-    return (float(getattr(p, f"{base}_x")), float(getattr(p, f"{base}_y")), float(getattr(p, f"{base}_z")))
-
-
-def _q4(p, base):
-    return tuple(float(getattr(p, f"{base}_{c}")) for c in "wxyz")
+        var = variables.get(p.name)
+        values[p.name] = float(p.value) if var is not None and var.type == "Real" else p.value
+    attributes = {k.replace(".", "_"): val for k, val in values.items()}
+    for k in values:
+        base, dot, c = k.rpartition(".")
+        if dot and c == "x" and f"{base}.y" in values and f"{base}.z" in values:
+            attributes[base] = [values[f"{base}.{c}"] for c in "xyz"]
+    return SimpleNamespace(**attributes)
 
 
 def build_target(p: SimpleNamespace) -> TargetModel:
-    """The :class:`TargetModel` that ``src/target_fmu/target_body.py`` builds from its variables."""
-    state0 = rigid_body.make_state(_v3(p, "r0_TN_N"), _v3(p, "v0_TN_N"), quat_normalize(_q4(p, "q0_TN")),
-                                   _v3(p, "omega0_TN_T"))
-    return TargetModel(p.mass_kg, _tensor(p, "inertia_T"), _tensor(p, "tensor_T"), p.mu_eff, state0,
-                       mu=p.mu_m3_s2, gravity=bool(p.gravity_on), gravity_gradient=bool(p.gravity_gradient_on),
-                       coil_eddy=bool(p.coil_eddy_on), coil_field=_COIL_FIELD[p.coil_field_model],
-                       earth_field=_EARTH_FIELD[p.earth_field_model], earth_dipole_A_m2=p.earth_dipole_A_m2,
-                       internal_step_s=p.internal_step_s, epoch_jd=2451545.0 + p.epoch_J2000_s / 86400.0,
-                       igrf_nmax=p.igrf_nmax, earth_field_rate=bool(p.earth_field_rate_on))
+    """The :class:`TargetModel` that ``src/target_fmu/target_body.py`` builds from its variables
+    (``fmu_common.cores``)."""
+    return cores.target_model(p, cores.target_initial_state(p))
 
 
 def build_chaser(p: SimpleNamespace) -> ChaserModel:
-    """The :class:`ChaserModel` that ``src/chaser_fmu/chaser_body.py`` builds from its variables."""
-    state0 = rigid_body.make_state(_v3(p, "r0_CN_N"), _v3(p, "v0_CN_N"), quat_normalize(_q4(p, "q0_CN")),
-                                   _v3(p, "omega0_CN_C"))
-    return ChaserModel(p.mass_kg, _tensor(p, "inertia_C"), state0, coil_offset_C=_v3(p, "coil_offset_C"),
-                       coil_axis_C=_v3(p, "coil_axis_C"), coil_radius_m=p.coil_radius_m,
-                       coil_turns=p.coil_turns, coil_current_A=p.coil_current_A, mu=p.mu_m3_s2,
-                       internal_step_s=p.internal_step_s)
+    """The :class:`ChaserModel` that ``src/chaser_fmu/chaser_body.py`` builds from its variables
+    (``fmu_common.cores``)."""
+    return cores.chaser_model(p, cores.chaser_initial_state(p))
 
 
 def build_controller(p: SimpleNamespace, chaser: ChaserModel, chaser_p: SimpleNamespace) -> Controller:
     """The :class:`Controller` that ``src/controller_fmu/pd_controller.py`` builds from its
     parameters and the chaser's mass, inertia and (normalised) coil axis, which reach it over
-    the connections from the chaser's calculated parameters."""
-    return Controller(ControllerParams(
-        tau_m1=p.tau_m1, tau_m2=p.tau_m2, tau_m3=p.tau_m3, tau_m4=p.tau_m4, tau_m5=p.tau_m5,
-        mass_kg=chaser_p.mass_kg, inertia_C=_tensor(chaser_p, "inertia_C"), coil_axis_C=tuple(chaser.coil_axis_C),
-        desired_distance_m=p.desired_distance_m, desired_angle_rad=p.desired_angle_rad,
-        pointing_law=POINTING_LAWS[p.pointing_law], eps_r_dot_mode=EPS_R_DOT_MODES[p.eps_r_dot_mode],
-        delay_s=p.delay_s, chi_cm=p.chi_cm, inaccuracy_mode=INACCURACY_MODES[p.inaccuracy_mode],
-        d_th_m=p.d_th_m, seed=p.seed))
+    the connections from the chaser's calculated parameters (``fmu_common.cores``)."""
+    out = SimpleNamespace(**cores.chaser_parameter_outputs(chaser_p, chaser))
+    return Controller(cores.controller_params(p, out.mass_out_kg, symmetric_tensor(out, "inertia_out_C"),
+                                              tuple(out.coil_axis_out_C)))
 
 
 def _check_system(structure: SystemStructure) -> str:
@@ -168,7 +127,7 @@ def _check_system(structure: SystemStructure) -> str:
     got = {(c.start_element, c.start_connector, c.end_element, c.end_connector): c for c in structure.connections}
     missing, extra = sorted(CONNECTIONS - set(got)), sorted(set(got) - CONNECTIONS)
     if missing or extra:
-        raise ValueError(f"{where}: connections differ from ssp/make_cases.py's: missing {missing[:3]}"
+        raise ValueError(f"{where}: connections differ from ssp/make_cases.py's (fmu_common.cases.connections): missing {missing[:3]}"
                          f"{'...' if len(missing) > 3 else ''}, extra {extra[:3]}{'...' if len(extra) > 3 else ''}")
     converted = [k for k, c in got.items() if c.factor != 1.0 or c.offset != 0.0]
     if converted:
@@ -231,13 +190,14 @@ class Monolithic:
             self.chaser = build_chaser(cp)
             self.controller = build_controller(component_values(structure, "controller"), self.chaser, cp)
             # chaser calculated parameters -> target inputs (fixed after initialisation)
-            self.coil_ampere_turns_A = cp.coil_turns * cp.coil_current_A
-            self.coil_loop_radius_m = cp.coil_radius_m
+            out = cores.chaser_parameter_outputs(cp, self.chaser)
+            self.coil_ampere_turns_A = out["coil_ampere_turns_A"]
+            self.coil_loop_radius_m = out["coil_loop_radius_m"]
             self.record = list(THREE_BODY_RECORD)
         else:
             # unconnected target inputs keep their start values (as in the FMU)
-            self.coil_inputs = (_v3(tp, "coil_centre_N"), _v3(tp, "coil_velocity_N"), _v3(tp, "coil_axis_N"),
-                                tp.coil_ampere_turns_A, tp.coil_loop_radius_m, _v3(tp, "omega_CN_N"))
+            self.coil_inputs = (tuple(tp.coil_centre_N), tuple(tp.coil_velocity_N), tuple(tp.coil_axis_N),
+                                tp.coil_ampere_turns_A, tp.coil_loop_radius_m, tuple(tp.omega_CN_N))
             self.record = list(TARGET_RECORD)
 
     # --- one macro step, in three parts (timed separately by bench/cases_bench.py) ------------

@@ -39,10 +39,11 @@ sys.path.insert(0, str(HERE.parent / "src"))
 
 from eddybrake import energy, geomag, orbit  # noqa: E402
 from eddybrake.vec import dcm_to_quat, mat_mul, mat_t_vec  # noqa: E402
-# the coupled cases' parameter values and geometry, and the Ariane-4 case itself: declared once in
-# fmu_common.cases, whose Ariane-4 values are also the FMUs' start values (docs/fmu_interface.md)
+# the coupled cases' parameter values and geometry, the Ariane-4 case itself and the connections of
+# the three-component system: declared once in fmu_common.cases, whose Ariane-4 values are also the
+# FMUs' start values (docs/fmu_interface.md) and whose connections orchestrator/monolithic.py reads
 from fmu_common.cases import (AGORA, ARIANE4, COIL, DEG, LAWS, MU, chaser_attitude,  # noqa: E402,F401
-                              chaser_behind, coupled_parameters, quat4, target_state, vec3)
+                              chaser_behind, connections, coupled_parameters, quat4, target_state, vec3)
 
 # Failure conditions (run.py: the run stops, exit status 3) and warnings (reported once, the run
 # goes on) of every case, in the org.eddybrake.run annotation; docs/ssp.md, docs/errors.md.
@@ -180,30 +181,6 @@ UNITS = {  # name: (BaseUnit attributes)
 def unit_xml(name: str, prefix: str) -> str:
     attrs = " ".join(f'{k}="{v!r}"' if isinstance(v, float) else f'{k}="{v}"' for k, v in UNITS[name].items())
     return f'<{prefix}:Unit name="{name}"><{prefix}:BaseUnit {attrs}/></{prefix}:Unit>'
-
-
-# connections (start component, variable, end component, variable, unit)
-def connections() -> list[tuple[str, str, str, str, str]]:
-    out = []
-    for base, u in (("coil_centre_N", "m"), ("coil_velocity_N", "m/s"), ("coil_axis_N", "1"), ("omega_CN_N", "rad/s")):
-        out += [("chaser", v, "target", v, u) for v in vec3(base)]
-    out += [("chaser", "coil_ampere_turns_A", "target", "coil_ampere_turns_A", "A"),
-            ("chaser", "coil_loop_radius_m", "target", "coil_loop_radius_m", "m")]
-    for base, u in (("F_tc_N", "N"), ("T_tc_N", "N.m")):
-        out += [("target", v, "chaser", v, u) for v in vec3(base)]
-    for base, u in (("r_TN_N", "m"), ("v_TN_N", "m/s"), ("omega_TN_T", "rad/s")):
-        out += [("target", v, "controller", v, u) for v in vec3(base)]
-    out += [("target", v, "controller", v, "1") for v in quat4("q_TN")]
-    for base, u in (("r_CN_N", "m"), ("v_CN_N", "m/s"), ("omega_CN_C", "rad/s")):
-        out += [("chaser", v, "controller", v, u) for v in vec3(base)]
-    out += [("chaser", v, "controller", v, "1") for v in quat4("q_CN")]
-    out += [("chaser", "mass_out_kg", "controller", "chaser_mass_kg", "kg")]
-    out += [("chaser", f"inertia_out_C_{c}", "controller", f"chaser_inertia_C_{c}", "kg.m2")
-            for c in ("xx", "yy", "zz", "xy", "xz", "yz")]
-    out += [("chaser", f"coil_axis_out_C.{c}", "controller", f"coil_axis_C.{c}", "1") for c in "xyz"]
-    for base, u in (("F_man_N", "N"), ("T_man_C", "N.m")):
-        out += [("controller", v, "chaser", v, u) for v in vec3(base)]
-    return out
 
 
 # extra outputs that get a connector (recorded by other engines that only see connectors)

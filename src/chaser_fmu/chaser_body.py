@@ -8,13 +8,15 @@ import math
 from pythonfmu.default_experiment import DefaultExperiment
 
 from eddybrake import rigid_body
-from eddybrake.bodies import ChaserModel, osculating_aei
-from eddybrake.vec import norm, quat_normalize
+from eddybrake.bodies import osculating_aei
+from eddybrake.checks import UNIT_NORM_TOL, is_unit_norm
+from eddybrake.vec import norm
 from fmu_common import FINITE, NON_NEGATIVE, POSITIVE, FmuSlave, symmetric_tensor
 from fmu_common.cases import start_values, start_vector
+from fmu_common.cores import (TENSOR_NAMES, chaser_initial_state, chaser_model, chaser_parameter_outputs,
+                              quaternion)
 
 DEG = 180.0 / math.pi
-INERTIA_NAMES = ("xx", "yy", "zz", "xy", "xz", "yz")
 
 
 class ChaserBody(FmuSlave):
@@ -35,7 +37,7 @@ class ChaserBody(FmuSlave):
         s = start_values("chaser")
         # --- parameters: body (Agora, seed 000 sec. IV.D)
         add("mass_kg", "parameter", s["mass_kg"], "kg", "chaser mass", check=POSITIVE)
-        for c in INERTIA_NAMES:
+        for c in TENSOR_NAMES:
             add(f"inertia_C_{c}", "parameter", s[f"inertia_C_{c}"], "kg.m2",
                 f"chaser inertia tensor about its COG, body axes C, component {c}", check=FINITE)
         add("mu_m3_s2", "parameter", s["mu_m3_s2"], "m3/s2",
@@ -87,7 +89,7 @@ class ChaserBody(FmuSlave):
         add("coil_ampere_turns_A", "output", 0.0, "A", "ampere-turns N I of the coil")
         add("coil_loop_radius_m", "output", s["coil_radius_m"], "m", "coil radius a (for the target's field model)")
         add("mass_out_kg", "output", s["mass_kg"], "kg", "chaser mass (for the controller)")
-        for c in INERTIA_NAMES:
+        for c in TENSOR_NAMES:
             add(f"inertia_out_C_{c}", "output", 0.0, "kg.m2",
                 f"chaser inertia, body axes C, component {c} (for the controller)")
         vec("coil_axis_out_C", "output", (1.0, 0.0, 0.0), "1",
@@ -105,30 +107,20 @@ class ChaserBody(FmuSlave):
             return str(exc)
         if norm(self.coil_axis_C) == 0.0:
             return "coil_axis_C must be a non-zero vector, got (0, 0, 0)"
-        q = (self.q0_CN_w, self.q0_CN_x, self.q0_CN_y, self.q0_CN_z)
-        nq = math.sqrt(sum(c * c for c in q))
-        if abs(nq - 1.0) > 1e-6:
-            return f"q0_CN must be a unit quaternion (|q| = 1 within 1e-6), got |q| = {nq:.9g}"
+        nq = math.sqrt(sum(c * c for c in quaternion(self, "q0_CN")))
+        if not is_unit_norm(nq):
+            return f"q0_CN must be a unit quaternion (|q| = 1 within {UNIT_NORM_TOL:g}), got |q| = {nq:.9g}"
         return None
 
     def _build_model(self, state):
-        model = ChaserModel(self.mass_kg, symmetric_tensor(self, "inertia_C"), state,
-                            coil_offset_C=tuple(self.coil_offset_C), coil_axis_C=tuple(self.coil_axis_C),
-                            coil_radius_m=self.coil_radius_m, coil_turns=self.coil_turns,
-                            coil_current_A=self.coil_current_A, mu=self.mu_m3_s2,
-                            internal_step_s=self.internal_step_s)
+        model = chaser_model(self, state)
         self.use_core(model)
         return model
 
     def initialize(self):
-        q0 = quat_normalize((self.q0_CN_w, self.q0_CN_x, self.q0_CN_y, self.q0_CN_z))
-        self.model = self._build_model(rigid_body.make_state(self.r0_CN_N, self.v0_CN_N, q0, self.omega0_CN_C))
-        self.mass_out_kg = self.mass_kg
-        for c in INERTIA_NAMES:
-            setattr(self, f"inertia_out_C_{c}", getattr(self, f"inertia_C_{c}"))
-        self.coil_axis_out_C = list(self.model.coil_axis_C)
-        self.coil_ampere_turns_A = self.coil_turns * self.coil_current_A
-        self.coil_loop_radius_m = self.coil_radius_m
+        self.model = self._build_model(chaser_initial_state(self))
+        for name, value in chaser_parameter_outputs(self, self.model).items():
+            setattr(self, name, value)
         self._publish()
 
     def step(self, current_time, step_size):

@@ -28,13 +28,12 @@ from math import pi, sqrt
 from pythonfmu.default_experiment import DefaultExperiment
 
 from eddybrake import orbit
-from eddybrake.guidance import (EPS_R_DOT_MODES, INACCURACY_MODES, POINTING_LAWS, Controller,
-                                ControllerParams, Sensed)
+from eddybrake.checks import UNIT_NORM_TOL, is_unit_norm  # the tolerance of the coil axis and quaternion inputs
+from eddybrake.guidance import EPS_R_DOT_MODES, INACCURACY_MODES, Controller, ControllerParams, Sensed
 from fmu_common import FINITE, NON_NEGATIVE, POSITIVE, FmuSlave, Range
 from fmu_common.cases import start_values, start_vector
+from fmu_common.cores import controller_params
 
-#: Tolerance on the norm of the coil axis and of the attitude quaternions (|n - 1| <= tol).
-UNIT_NORM_TOL = 1e-6
 _RAD2DEG = 180.0 / pi
 _INERTIA = ("xx", "yy", "zz", "xy", "xz", "yz")
 _TAU_TEXT = ("switch the term off with a very large value, e.g. 1e300 (1/tau^2 is then exactly 0, "
@@ -188,15 +187,7 @@ class PdController(FmuSlave):
 
     def _params(self, key):
         m, xx, yy, zz, xy, xz, yz, ax, ay, az = key
-        return ControllerParams(
-            tau_m1=self.tau_m1, tau_m2=self.tau_m2, tau_m3=self.tau_m3, tau_m4=self.tau_m4,
-            tau_m5=self.tau_m5, mass_kg=m,
-            inertia_C=((xx, xy, xz), (xy, yy, yz), (xz, yz, zz)), coil_axis_C=(ax, ay, az),
-            desired_distance_m=self.desired_distance_m, desired_angle_rad=self.desired_angle_rad,
-            pointing_law=POINTING_LAWS[self.pointing_law],
-            eps_r_dot_mode=EPS_R_DOT_MODES[self.eps_r_dot_mode], delay_s=self.delay_s,
-            chi_cm=self.chi_cm, inaccuracy_mode=INACCURACY_MODES[self.inaccuracy_mode],
-            d_th_m=self.d_th_m, seed=self.seed)
+        return controller_params(self, m, ((xx, xy, xz), (xy, yy, yz), (xz, yz, zz)), (ax, ay, az))
 
     def _build(self, key, state=None):
         """(Re)build the core controller for the chaser inputs ``key``, keeping ``state``."""
@@ -232,7 +223,7 @@ class PdController(FmuSlave):
         together: unit coil axis, positive mass, positive definite inertia."""
         ax, ay, az = key[7:]
         n = sqrt(ax * ax + ay * ay + az * az)
-        if not abs(n - 1.0) <= UNIT_NORM_TOL:
+        if not is_unit_norm(n):
             return (f"input coil_axis_C must be a unit vector (|a| within {UNIT_NORM_TOL:g} of "
                     f"1) in chaser axes, got ({ax!r}, {ay!r}, {az!r}) with |a| = {n:.17g}")
         try:
@@ -263,7 +254,7 @@ class PdController(FmuSlave):
                         ("q_CN", (self.q_CN_w, self.q_CN_x, self.q_CN_y, self.q_CN_z))):
             w, x, y, z = q
             n2 = w * w + x * x + y * y + z * z
-            if not abs(n2 - 1.0) <= 2.0 * UNIT_NORM_TOL:   # |q|^2 - 1 = 2 (|q| - 1) + ...
+            if not is_unit_norm(sqrt(n2)):
                 return (f"inputs {name}_w, {name}_x, {name}_y, {name}_z must be a unit quaternion "
                         f"(|q| within {UNIT_NORM_TOL:g} of 1), got ({w!r}, {x!r}, {y!r}, {z!r}) "
                         f"with |q| = {sqrt(n2):.17g}")

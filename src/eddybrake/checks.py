@@ -21,7 +21,7 @@ from .vec import Mat3, Quat, Vec3
 
 __all__ = [
     "finite_float", "positive_float", "nonnegative_float",
-    "finite_vector", "nonzero_vector", "unit_quaternion",
+    "finite_vector", "nonzero_vector", "is_unit_norm", "unit_quaternion",
     "finite_matrix3", "symmetric3", "symmetric_psd",
 ]
 
@@ -196,7 +196,37 @@ def nonzero_vector(value: Sequence[float], name: str, unit: str = "") -> Vec3:
     return v  # type: ignore[return-value]
 
 
-def unit_quaternion(q: Sequence[float], name: str, tol: float = 1e-6) -> Quat:
+#: The unit-norm rule of the project: a quaternion (or a unit axis) is accepted when its norm
+#: ``n`` satisfies ``| n - 1 | <= UNIT_NORM_TOL`` (:func:`is_unit_norm`).  Read by
+#: :func:`unit_quaternion`, ``rigid_body.check_state`` and the FMUs' checks of their
+#: quaternion parameters and inputs and of the controller's coil-axis input.
+UNIT_NORM_TOL = 1e-6
+
+
+def is_unit_norm(n: float, tol: float = UNIT_NORM_TOL) -> bool:
+    """Whether a norm is within ``tol`` of 1: the unit-norm rule (:data:`UNIT_NORM_TOL`).
+
+    Parameters
+    ----------
+    n : float
+        The norm of a quaternion or of an axis.
+    tol : float, optional
+        Allowed deviation from 1 (default :data:`UNIT_NORM_TOL`).
+
+    Returns
+    -------
+    bool
+        ``| n - 1 | <= tol`` (``False`` for NaN).
+
+    Raises
+    ------
+    TypeError
+        ``n`` is not a number.
+    """
+    return abs(n - 1.0) <= tol
+
+
+def unit_quaternion(q: Sequence[float], name: str, tol: float = UNIT_NORM_TOL) -> Quat:
     """Return ``q`` as 4 finite floats with a norm within ``tol`` of 1 (not renormalised).
 
     Parameters
@@ -220,7 +250,7 @@ def unit_quaternion(q: Sequence[float], name: str, tol: float = 1e-6) -> Quat:
     """
     out = finite_vector(q, name, 4)
     n = sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3])
-    if not abs(n - 1.0) <= tol:
+    if not is_unit_norm(n, tol):
         raise ValueError(f"{name} must have unit norm (| |q| - 1 | <= {tol:g}), got norm {n!r}: "
                          f"{out!r}")
     return out  # type: ignore[return-value]

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 from math import pi, sin, sqrt
 
-from eddybrake.checks import (finite_matrix3, finite_vector, nonzero_vector, symmetric3,
+from eddybrake.checks import (UNIT_NORM_TOL, finite_matrix3, finite_vector, nonzero_vector, symmetric3,
                               symmetric_psd, unit_quaternion)
 from eddybrake.coil import MU0
 from eddybrake.vec import Mat3, Quat, Vec3, cross, mat_t_vec, mat_vec, quat_rotate, quat_to_dcm
@@ -628,7 +628,7 @@ def validate_mu_eff(mu_eff: float) -> float:
     return v
 
 
-def validate_quaternion(q: Quat, name: str = "q_TN", tol: float = 1e-6) -> Quat:
+def validate_quaternion(q: Quat, name: str = "q_TN", tol: float = UNIT_NORM_TOL) -> Quat:
     """Check an attitude quaternion (:func:`eddybrake.checks.unit_quaternion`, named ``q_TN``).
 
     Parameters

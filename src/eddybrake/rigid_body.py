@@ -89,7 +89,8 @@ def make_state(r_N: Sequence[float], v_N: Sequence[float], q_BN: Sequence[float]
 
 
 def check_state(state: Sequence[float], name: str = "state") -> State:
-    """Check a 13-float state (length, finite, unit quaternion to 1e-6) and return it as a tuple.
+    """Check a 13-float state (length, finite, unit quaternion within ``checks.UNIT_NORM_TOL``) and
+    return it as a tuple.
 
     Raises
     ------
@@ -97,7 +98,7 @@ def check_state(state: Sequence[float], name: str = "state") -> State:
         Naming ``name``, the offending component and its value.
     """
     s = finite_vector(state, name, STATE_SIZE)
-    unit_quaternion(s[6:10], f"{name}[6:10] (the quaternion q_BN)", 1e-6)
+    unit_quaternion(s[6:10], f"{name}[6:10] (the quaternion q_BN)")
     return s
 
 

@@ -147,6 +147,33 @@ def coupled_parameters(case: dict) -> dict[str, list[tuple[str, float, str | Non
     return {"target": target, "chaser": chaser, "controller": ctrl}
 
 
+def connections() -> list[tuple[str, str, str, str, str]]:
+    """The connections of the three-component system, in the SSD's order: (start component,
+    variable, end component, variable, unit).  ``ssp/make_cases.py`` writes them into every
+    coupled case's ``SystemStructure.ssd``; ``orchestrator/monolithic.py`` hard-wires this data
+    flow and refuses an SSD whose connections differ from these (docs/fmu_interface.md)."""
+    out = []
+    for base, u in (("coil_centre_N", "m"), ("coil_velocity_N", "m/s"), ("coil_axis_N", "1"), ("omega_CN_N", "rad/s")):
+        out += [("chaser", v, "target", v, u) for v in vec3(base)]
+    out += [("chaser", "coil_ampere_turns_A", "target", "coil_ampere_turns_A", "A"),
+            ("chaser", "coil_loop_radius_m", "target", "coil_loop_radius_m", "m")]
+    for base, u in (("F_tc_N", "N"), ("T_tc_N", "N.m")):
+        out += [("target", v, "chaser", v, u) for v in vec3(base)]
+    for base, u in (("r_TN_N", "m"), ("v_TN_N", "m/s"), ("omega_TN_T", "rad/s")):
+        out += [("target", v, "controller", v, u) for v in vec3(base)]
+    out += [("target", v, "controller", v, "1") for v in quat4("q_TN")]
+    for base, u in (("r_CN_N", "m"), ("v_CN_N", "m/s"), ("omega_CN_C", "rad/s")):
+        out += [("chaser", v, "controller", v, u) for v in vec3(base)]
+    out += [("chaser", v, "controller", v, "1") for v in quat4("q_CN")]
+    out += [("chaser", "mass_out_kg", "controller", "chaser_mass_kg", "kg")]
+    out += [("chaser", f"inertia_out_C_{c}", "controller", f"chaser_inertia_C_{c}", "kg.m2")
+            for c in ("xx", "yy", "zz", "xy", "xz", "yz")]
+    out += [("chaser", f"coil_axis_out_C.{c}", "controller", f"coil_axis_C.{c}", "1") for c in "xyz"]
+    for base, u in (("F_man_N", "N"), ("T_man_C", "N.m")):
+        out += [("controller", v, "chaser", v, u) for v in vec3(base)]
+    return out
+
+
 @lru_cache(maxsize=None)
 def _ariane4_values() -> dict[str, dict[str, float | int]]:
     # the values as the .ssv carries them: Real as float (written with repr, read back exactly),

@@ -13,17 +13,16 @@ import math
 from pythonfmu.default_experiment import DefaultExperiment
 
 from eddybrake import rigid_body
-from eddybrake.bodies import TargetModel, osculating_aei
+from eddybrake.bodies import osculating_aei
+from eddybrake.checks import UNIT_NORM_TOL, is_unit_norm
 from eddybrake.eddy import validate_tensor
 from eddybrake.energy import energy_integrals_N
-from eddybrake.vec import norm, quat_normalize
+from eddybrake.vec import norm
 from fmu_common import FINITE, NON_NEGATIVE, POSITIVE, FmuSlave, Range, symmetric_tensor
 from fmu_common.cases import start_values, start_vector
+from fmu_common.cores import TENSOR_NAMES, quaternion, target_initial_state, target_model
 
 DEG = 180.0 / math.pi
-TENSOR_NAMES = ("xx", "yy", "zz", "xy", "xz", "yz")
-COIL_FIELD = {0: "exact", 1: "dipole"}
-EARTH_FIELD = {0: "off", 1: "dipole", 2: "igrf"}
 
 
 class TargetBody(FmuSlave):
@@ -130,27 +129,18 @@ class TargetBody(FmuSlave):
             validate_tensor(symmetric_tensor(self, "tensor_T"), "tensor_T")
         except ValueError as exc:
             return str(exc)
-        q = (self.q0_TN_w, self.q0_TN_x, self.q0_TN_y, self.q0_TN_z)
-        nq = math.sqrt(sum(c * c for c in q))
-        if abs(nq - 1.0) > 1e-6:
-            return f"q0_TN must be a unit quaternion (|q| = 1 within 1e-6), got |q| = {nq:.9g}"
+        nq = math.sqrt(sum(c * c for c in quaternion(self, "q0_TN")))
+        if not is_unit_norm(nq):
+            return f"q0_TN must be a unit quaternion (|q| = 1 within {UNIT_NORM_TOL:g}), got |q| = {nq:.9g}"
         return None         # the inputs (coil_axis_N ...) are checked at doStep, where they are used
 
     def _build_model(self, state):
-        model = TargetModel(self.mass_kg, symmetric_tensor(self, "inertia_T"), symmetric_tensor(self, "tensor_T"),
-                            self.mu_eff, state, mu=self.mu_m3_s2, gravity=bool(self.gravity_on),
-                            gravity_gradient=bool(self.gravity_gradient_on), coil_eddy=bool(self.coil_eddy_on),
-                            coil_field=COIL_FIELD[self.coil_field_model],
-                            earth_field=EARTH_FIELD[self.earth_field_model],
-                            earth_dipole_A_m2=self.earth_dipole_A_m2, internal_step_s=self.internal_step_s,
-                            epoch_jd=2451545.0 + self.epoch_J2000_s / 86400.0, igrf_nmax=self.igrf_nmax,
-                            earth_field_rate=bool(self.earth_field_rate_on))
+        model = target_model(self, state)
         self.use_core(model)
         return model
 
     def initialize(self):
-        q0 = quat_normalize((self.q0_TN_w, self.q0_TN_x, self.q0_TN_y, self.q0_TN_z))
-        self.model = self._build_model(rigid_body.make_state(self.r0_TN_N, self.v0_TN_N, q0, self.omega0_TN_T))
+        self.model = self._build_model(target_initial_state(self))
         self._publish()
 
     def step(self, current_time, step_size):
