@@ -142,6 +142,21 @@ def test_the_check_sees_an_upward_import(tmp_path, monkeypatch):
     assert list(_imports(f)) == [(2, "tools.pack_ssp")]
 
 
+def test_docs_architecture_matches_the_code():
+    """docs/architecture.md states the layers in this order and every file it names exists."""
+    doc = (REPO / "docs" / "architecture.md").read_text(encoding="utf-8")
+    assert "    " + "  <-  ".join(LAYERS) + "\n" in doc
+    named = set(re.findall(r"`?((?:src|orchestrator|tools|bench|ssp|tests|docs)/[\w/]+\.(?:py|md|c))`?", doc))
+    named |= {f"orchestrator/{m}" for m in re.findall(r"`(\w+\.py)`", doc)
+              if not any(n.endswith("/" + m) for n in named)}
+    missing = []
+    for path in sorted(named):
+        if not (REPO / path).exists() and not any(REPO.glob(f"*/{path.split('/')[-1]}")) \
+                and not any(REPO.glob(f"*/*/{path.split('/')[-1]}")):
+            missing.append(path)
+    assert len(named) > 20 and not missing, f"docs/architecture.md names files that do not exist: {missing}"
+
+
 @pytest.mark.parametrize("layer", LAYERS)
 def test_every_layer_folder_exists(layer):
     assert (REPO / layer).is_dir()
