@@ -203,9 +203,11 @@ class Slave3:
 
     fmi3 = True
 
-    def __init__(self, name: str, fmu_path: Path, work_dir: Path, log):
+    def __init__(self, name: str, fmu_path: Path, work_dir: Path, log=None, step_counter=None):
         from fmpy.fmi3 import FMU3Slave
         self.name = name
+        self._step_counter = step_counter
+        self.inputs, self.outputs, self.recorded = [], [], []
         self.md = read_model_description(str(fmu_path))
         if self.md.coSimulation is None:
             raise ValueError(f"FMU '{name}' ({fmu_path}) does not support co-simulation")
@@ -259,6 +261,7 @@ class Slave3:
         return self.vars[var].valueReference
 
     def set_io(self, inputs, outputs, recorded, n_in_step=None, n_out_step=None) -> None:
+        self.inputs, self.outputs, self.recorded = list(inputs), list(outputs), list(recorded)
         self.n_in, self.n_out, self.n_rec = len(inputs), len(outputs), len(recorded)
         self.n_in_step = self.n_in if n_in_step is None else n_in_step
         self.n_out_step = self.n_out if n_out_step is None else n_out_step
@@ -316,7 +319,7 @@ class Slave3:
         return ""
 
     def step_of_log(self) -> int:
-        return 0
+        return self._step_counter() if self._step_counter is not None else 0
 
 
 class _Fmi2Names:

@@ -30,6 +30,7 @@ import base64
 import contextlib
 import ctypes
 import gc
+import logging
 import math
 import shutil
 import tempfile
@@ -39,7 +40,10 @@ from pathlib import Path
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
-from .ssp import SystemStructure
+from .ssp import SystemStructure, one_line
+
+log = logging.getLogger(__name__)   # terminate's failures (run.py prints them as warnings)
+log.addHandler(logging.NullHandler())
 
 STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 _FMI2_TRUE = ctypes.c_int(1)      # fmi2Boolean noSetFMUStatePriorToCurrentPoint of fmi2DoStep
@@ -105,6 +109,41 @@ class NonFiniteOutput(RuntimeError):
         self.component, self.variable, self.time, self.value = component, variable, time, value
 
 
+def check_finite(component: str, names, values, t: float, recorded: bool = False) -> None:
+    """Raise :class:`NonFiniteOutput` for the first NaN or infinite entry of ``values`` (the
+    outputs ``names`` of ``component`` at ``t``).  The one finiteness check of the Python paths
+    (the compiled step makes the same one in C): one ``sum`` over the values, a per-entry scan
+    only when the sum is not finite."""
+    total = sum(values)                    # NaN or inf anywhere makes the sum non-finite
+    if total - total != 0.0:
+        for i, v in enumerate(values):
+            if not math.isfinite(v):
+                raise NonFiniteOutput(component, names[i], t, v, recorded=recorded)
+
+
+@dataclass(slots=True)
+class Transfer:
+    """What one component exchanges around its ``fmi2DoStep``: the inputs set before it
+    (gathered from the output lists, with the connections' linear conversions) and the outputs
+    read after it.  Each component has two: the per-step one (:attr:`Master.step_transfers`, the
+    leading entries of the buffers, those that change during the run) and the one of
+    initialisation (:attr:`Master.init_transfers`, every entry)."""
+    name: str                  # the component
+    slave: object              # its _Slave (or fmi3.Slave3)
+    index: int                 # its output list in Master._out_lists
+    plan: list                 # input k <- (source list j, entry i)
+    gather: object             # compile_gather(plan): the input values from the output lists
+    conversions: list          # (input k, factor, offset): value = factor * value + offset
+    n_in: int
+    in_buf: object
+    in_vr: object
+    c_in: object               # n_in as a ctypes.c_size_t
+    n_out: int
+    out_vr: object
+    c_out: object
+    out_buf: object
+
+
 @contextlib.contextmanager
 def lean_gc(young_threshold: int = 100_000):
     """Python's cyclic garbage collector tuned for a long stepping loop (``with lean_gc(): ...``).
@@ -150,10 +189,12 @@ def compile_gather(plan):
 
 
 class _Slave:
-    """One FMU instance with preallocated transfer buffers."""
+    """One FMU instance with preallocated transfer buffers.  ``step_counter``: returns the
+    master's macro step (which step a logged message belongs to, :meth:`detail`)."""
 
-    def __init__(self, name: str, fmu_path: Path, work_dir: Path, log):
+    def __init__(self, name: str, fmu_path: Path, work_dir: Path, log=None, step_counter=None):
         self.name = name
+        self._step_counter = step_counter
         self.md = read_model_description(str(fmu_path))
         if self.md.coSimulation is None:
             raise ValueError(f"FMU '{name}' ({fmu_path}) does not support co-simulation")
@@ -171,6 +212,28 @@ class _Slave:
         self.in_vr = self.in_buf = self.out_vr = self.out_buf = None
         self.n_in = self.n_out = 0
         self.n_in_step = self.n_out_step = 0   # the leading entries transferred at every step
+        self.inputs: list[str] = []
+        self.outputs: list[str] = []
+        self.recorded: list[str] = []
+        self._callbacks = None
+
+    def instantiate(self, on_log) -> None:
+        """``fmi2Instantiate`` with logging on, every message passed to ``on_log(name, status,
+        text)``; then :meth:`bind_step_calls`."""
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2StepFinishedTYPE)
+
+        def logger(env, instance, status, category, message):
+            on_log(self.name, status, message.decode("utf-8", "replace") if message else "")
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        cb.stepFinished = fmi2StepFinishedTYPE()
+        self._callbacks = cb                   # kept alive as long as the instance
+        self.fmu.instantiate(callbacks=cb, loggingOn=True)
+        self.bind_step_calls()
 
     def bind_step_calls(self) -> None:
         """After ``fmi2Instantiate``: ``_get``, ``_set``, ``_do`` become prototypes without
@@ -197,6 +260,7 @@ class _Slave:
         Only the first ``n_in_step`` inputs and ``n_out_step`` outputs are transferred at every
         step; the rest come from and go to parameters (values fixed after initialisation) and
         are transferred during initialisation only."""
+        self.inputs, self.outputs, self.recorded = list(inputs), list(outputs), list(recorded)
         self.n_in, self.n_out, self.n_rec = len(inputs), len(outputs), len(recorded)
         self.n_in_step = self.n_in if n_in_step is None else n_in_step
         self.n_out_step = self.n_out if n_out_step is None else n_out_step
@@ -221,8 +285,8 @@ class _Slave:
             return self.last_problem[1]
         return ""
 
-    def step_of_log(self) -> int:        # replaced by the master (its step counter)
-        return 0
+    def step_of_log(self) -> int:
+        return self._step_counter() if self._step_counter is not None else 0
 
 
 @dataclass
@@ -264,13 +328,6 @@ class Master:
 
     # --- set-up --------------------------------------------------------------------------------
 
-    def _logger(self, slave_name):
-        from fmpy.fmi2 import fmi2CallbackLoggerTYPE
-
-        def log(env, instance, status, category, message):
-            self._on_log(slave_name, status, message.decode("utf-8", "replace") if message else "")
-        return fmi2CallbackLoggerTYPE(log)
-
     def _on_log(self, slave_name: str, status: int, text: str) -> None:
         line = f"[{slave_name}] {STATUS[status] if 0 <= status < 6 else status}: {text}"
         sl = self.slaves[slave_name]
@@ -280,35 +337,22 @@ class Master:
         self.messages.append(line)
 
     def instantiate(self) -> None:
-        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2StepFinishedTYPE)
-        from fmpy import calloc, free
         s = self.structure
         self.order = self._step_order()
+        step_counter = lambda: self.steps   # noqa: E731 (which step a logged message belongs to)
         for name, comp in s.components.items():
             if read_model_description(str(comp.fmu_path)).fmiVersion.startswith("3"):
                 from .fmi3 import Slave3             # FMI 3.0 (orchestrator/fmi3.py)
-                slave = self.slaves[name] = Slave3(name, comp.fmu_path, self._work, None)
-                slave.step_of_log = lambda: self.steps
-                try:
-                    slave.instantiate(self._on_log)
-                except Exception as exc:
-                    raise FMUError(name, "fmi3InstantiateCoSimulation", self.start_time, 3, str(exc)) from None
-                continue
-            slave = _Slave(name, comp.fmu_path, self._work, None)
-            slave.step_of_log = lambda: self.steps
+                slave = Slave3(name, comp.fmu_path, self._work, None, step_counter=step_counter)
+                function = "fmi3InstantiateCoSimulation"
+            else:
+                slave = _Slave(name, comp.fmu_path, self._work, None, step_counter=step_counter)
+                function = "fmi2Instantiate"
             self.slaves[name] = slave
-            cb = fmi2CallbackFunctions()
-            cb.logger = self._logger(name)
-            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-            cb.stepFinished = fmi2StepFinishedTYPE()
-            slave._callbacks = cb  # keep alive
             try:
-                slave.fmu.instantiate(callbacks=cb, loggingOn=True)
+                slave.instantiate(self._on_log)
             except Exception as exc:
-                raise FMUError(name, "fmi2Instantiate", self.start_time, 3, str(exc)) from None
-            slave.bind_step_calls()
+                raise FMUError(name, function, self.start_time, 3, str(exc)) from None
         self._build_routes()
 
     def _step_order(self) -> list[str]:
@@ -369,7 +413,6 @@ class Master:
                 if sl.vars[v].type != "Real":
                     raise ValueError(f"'{n}.{v}': only Real connections are supported, this is {sl.vars[v].type}")
             sl.set_io(ins[n], outs[n], recs[n], n_in_step[n], n_out_step[n])
-            sl.inputs, sl.outputs, sl.recorded = ins[n], outs[n], recs[n]
         self.routes = {n: [] for n in s.components}
         for c in s.connections:
             self.routes[c.end_element].append(Route(
@@ -384,26 +427,28 @@ class Master:
                 self._record_index.append((sl.out_buf, sl.outputs.index(var)))
             else:
                 self._record_index.append((sl.rec_buf, sl.recorded.index(var)))
-        # compiled per-slave transfer: input i <- output list of slave j, index k; conversions
+        # per component: input k <- output list j, entry i (plan[k] = (j, i)); conversions
         names = list(self.slaves)
+        self.step_transfers: dict[str, Transfer] = {}
+        self.init_transfers: dict[str, Transfer] = {}
         for idx, (n, sl) in enumerate(self.slaves.items()):
-            sl.index = idx
             plan = [None] * sl.n_in
-            sl.conversions = []
+            conversions = []
             for r in self.routes[n]:
                 plan[r.dst_i] = (names.index(r.src), r.src_i)
                 if r.factor != 1.0 or r.offset != 0.0:
-                    sl.conversions.append((r.dst_i, r.factor, r.offset))
-            sl.plan = plan
-            sl.gather = compile_gather(plan)
-            sl.gather_step = compile_gather(plan[:sl.n_in_step])
-            sl.conversions_step = [cv for cv in sl.conversions if cv[0] < sl.n_in_step]
+                    conversions.append((r.dst_i, r.factor, r.offset))
+            self.init_transfers[n] = Transfer(
+                n, sl, idx, plan, compile_gather(plan), conversions, sl.n_in, sl.in_buf, sl.in_vr, sl.c_in,
+                sl.n_out, sl.out_vr, sl.c_out, sl.out_buf)
+            step_plan = plan[:sl.n_in_step]
+            self.step_transfers[n] = Transfer(
+                n, sl, idx, step_plan, compile_gather(step_plan),
+                [cv for cv in conversions if cv[0] < sl.n_in_step], sl.n_in_step, sl.in_buf, sl.in_vr,
+                sl.c_in_step, sl.n_out_step, sl.out_vr, sl.c_out_step, sl.out_buf)
         self._out_lists = [[0.0] * sl.n_out for sl in self.slaves.values()]
-        # the per-step work of a Gauss-Seidel step, per slave in step order, as one tuple: the
-        # hot loop of do_step reads it instead of calling _write / _read (same operations)
-        self._gs_plan = [(name, sl, sl.index, sl.gather_step, sl.conversions_step, sl.n_in_step,
-                          sl.in_buf, sl.in_vr, sl.c_in_step, sl.n_out_step, sl.out_vr, sl.c_out_step,
-                          sl.out_buf) for name, sl in ((n, self.slaves[n]) for n in self.order)]
+        # the per-step transfers in step order: what the Gauss-Seidel loop of do_step walks
+        self._gs_plan = [self.step_transfers[n] for n in self.order]
         self._cstep = self._compiled_step()
 
     def _compiled_step(self):
@@ -422,12 +467,12 @@ class Master:
         table = (_GsSlave * len(self.order))()
         keep = [table]                         # the arrays the table points into
         for entry, name in zip(table, self.order):
-            sl = self.slaves[name]
+            sl, tr = self.slaves[name], self.step_transfers[name]
             f = sl.fmu._functions
-            plan = sl.plan[:sl.n_in_step]
+            plan = tr.plan
             src_slave = (ctypes.c_int * max(len(plan), 1))(*[position[names[j]] for j, _ in plan])
             src_index = (ctypes.c_int * max(len(plan), 1))(*[i for _, i in plan])
-            conv = sl.conversions_step
+            conv = tr.conversions
             conv_index = (ctypes.c_int * max(len(conv), 1))(*[di for di, _, _ in conv])
             conv_factor = (ctypes.c_double * max(len(conv), 1))(*[k for _, k, _ in conv])
             conv_offset = (ctypes.c_double * max(len(conv), 1))(*[o for _, _, o in conv])
@@ -435,7 +480,7 @@ class Master:
             entry.component = sl._comp.value
             entry.set_real, entry.do_step, entry.get_real = (ctypes.cast(f[n], ctypes.c_void_p).value for n in
                                                              ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal"))
-            entry.n_in, entry.n_out = sl.n_in_step, sl.n_out_step
+            entry.n_in, entry.n_out = tr.n_in, tr.n_out
             entry.in_vr, entry.out_vr = ctypes.addressof(sl.in_vr), ctypes.addressof(sl.out_vr)
             entry.in_buf, entry.out_buf = ctypes.addressof(sl.in_buf), ctypes.addressof(sl.out_buf)
             entry.src_slave, entry.src_index = ctypes.addressof(src_slave), ctypes.addressof(src_index)
@@ -457,8 +502,8 @@ class Master:
         """The transfer lists from the output buffers (the compiled step reads and writes only
         the buffers)."""
         if self._cstep is not None:
-            for sl in self.slaves.values():
-                self._out_lists[sl.index] = sl.out_buf[:]
+            for tr in self.step_transfers.values():
+                self._out_lists[tr.index] = tr.out_buf[:]
 
     def apply_parameters(self) -> None:
         for name, comp in self.structure.components.items():
@@ -517,30 +562,26 @@ class Master:
     def _read(self, name: str, what: str, t: float, every: bool = False) -> None:
         """Outputs of ``name`` into its buffer and its list (``t``: their time, for messages):
         those that change during the run, or ``every`` one (initialisation)."""
-        sl = self.slaves[name]
-        if sl.n_out if every else sl.n_out_step:
-            sl.check(sl._get(sl._comp, sl.out_vr, sl.c_out if every else sl.c_out_step, sl.out_buf), what, t)
-            values = sl.out_buf[:]                 # one C-level copy into a list
+        tr = (self.init_transfers if every else self.step_transfers)[name]
+        if tr.n_out:
+            sl = tr.slave
+            sl.check(sl._get(sl._comp, tr.out_vr, tr.c_out, tr.out_buf), what, t)
+            values = tr.out_buf[:]                 # one C-level copy into a list
             if self.check_finite:
-                total = sum(values)                # NaN or inf anywhere makes the sum non-finite
-                if total - total != 0.0:
-                    for i, v in enumerate(values):
-                        if not math.isfinite(v):
-                            raise NonFiniteOutput(name, sl.outputs[i], t, v)
-            self._out_lists[sl.index] = values
+                check_finite(name, sl.outputs, values, t)
+            self._out_lists[tr.index] = values
 
     def _write(self, name: str, what: str, every: bool = False) -> None:
         """Inputs of ``name`` from the output lists: those fed from outputs that change during
         the run, or ``every`` one (initialisation)."""
-        sl = self.slaves[name]
-        n = sl.n_in if every else sl.n_in_step
-        if n:
-            lists = self._out_lists
-            values = (sl.gather if every else sl.gather_step)(lists)
-            for di, k, o in (sl.conversions if every else sl.conversions_step):
+        tr = (self.init_transfers if every else self.step_transfers)[name]
+        if tr.n_in:
+            sl = tr.slave
+            values = tr.gather(self._out_lists)
+            for di, k, o in tr.conversions:
                 values[di] = k * values[di] + o    # unit conversions and linear transformations
-            sl.in_buf[:n] = values
-            sl.check(sl._set(sl._comp, sl.in_vr, sl.c_in if every else sl.c_in_step, sl.in_buf), what, self.time)
+            tr.in_buf[:tr.n_in] = values
+            sl.check(sl._set(sl._comp, tr.in_vr, tr.c_in, tr.in_buf), what, self.time)
 
     def do_step(self) -> None:
         """Advance every component by one macro step.
@@ -556,34 +597,30 @@ class Master:
             if function(table, n, ct, ch, _FMI2_TRUE if self.check_finite else 0, fail):
                 self._compiled_step_failed(fail, t, t1)
         elif self.algorithm == "gauss-seidel":
-            # _write, fmi2DoStep, _read per slave, written out (hot path: ~2 us less per step)
-            lists, check_finite = self._out_lists, self.check_finite
-            for (name, sl, index, gather, conversions, n_in, in_buf, in_vr, c_in, n_out, out_vr,
-                 c_out, out_buf) in self._gs_plan:
+            # _write, fmi2DoStep, _read per component, written out (the hot path of the Python loop)
+            lists, finite = self._out_lists, self.check_finite
+            for tr in self._gs_plan:
+                sl = tr.slave
                 comp = sl._comp
-                if n_in:
-                    values = gather(lists)
-                    for di, k, o in conversions:
+                if tr.n_in:
+                    values = tr.gather(lists)
+                    for di, k, o in tr.conversions:
                         values[di] = k * values[di] + o
-                    in_buf[:n_in] = values
-                    status = sl._set(comp, in_vr, c_in, in_buf)
+                    tr.in_buf[:tr.n_in] = values
+                    status = sl._set(comp, tr.in_vr, tr.c_in, tr.in_buf)
                     if status > 1:
-                        raise FMUError(name, "fmi2SetReal", t, status, sl.detail())
+                        raise FMUError(tr.name, "fmi2SetReal", t, status, sl.detail())
                 status = sl._do(comp, ct, ch, true)
                 if status > 1:
-                    raise FMUError(name, "fmi2DoStep", t, status, sl.detail())
-                if n_out:                        # outputs read here belong to t + h
-                    status = sl._get(comp, out_vr, c_out, out_buf)
+                    raise FMUError(tr.name, "fmi2DoStep", t, status, sl.detail())
+                if tr.n_out:                     # outputs read here belong to t + h
+                    status = sl._get(comp, tr.out_vr, tr.c_out, tr.out_buf)
                     if status > 1:
-                        raise FMUError(name, "fmi2GetReal", t1, status, sl.detail())
-                    values = out_buf[:]
-                    if check_finite:
-                        total = sum(values)      # NaN or inf anywhere: a non-finite sum
-                        if total - total != 0.0:
-                            for i, v in enumerate(values):
-                                if not math.isfinite(v):
-                                    raise NonFiniteOutput(name, sl.outputs[i], t1, v)
-                    lists[index] = values
+                        raise FMUError(tr.name, "fmi2GetReal", t1, status, sl.detail())
+                    values = tr.out_buf[:]
+                    if finite:
+                        check_finite(tr.name, sl.outputs, values, t1)
+                    lists[tr.index] = values
         else:
             for name in self.order:
                 self._write(name, "fmi2SetReal")
@@ -602,10 +639,7 @@ class Master:
             if sl.n_rec:
                 sl.check(sl._get(sl._comp, sl.rec_vr, sl.c_rec, sl.rec_buf), "fmi2GetReal", self.time)
                 if self.check_finite:
-                    buf = sl.rec_buf
-                    for i in range(sl.n_rec):
-                        if not math.isfinite(buf[i]):
-                            raise NonFiniteOutput(name, sl.recorded[i], self.time, buf[i], recorded=True)
+                    check_finite(name, sl.recorded, sl.rec_buf[:], self.time, recorded=True)
         return [buf[i] for buf, i in self._record_index]
 
     def value(self, full_name: str) -> float:
@@ -663,7 +697,8 @@ class Master:
             fmus[name] = base64.b64encode(blob).decode("ascii")
         return {"time": self.time, "steps": self.steps, "step_size": self.step_size,
                 "start_time": self.start_time, "algorithm": self.algorithm, "order": list(self.order),
-                "outputs": {name: {"names": list(sl.outputs), "values": list(self._out_lists[sl.index])}
+                "outputs": {name: {"names": list(sl.outputs),
+                                   "values": list(self._out_lists[self.step_transfers[name].index])}
                             for name, sl in self.slaves.items()},
                 "fmus": fmus}
 
@@ -700,19 +735,26 @@ class Master:
             raise ValueError(f"checkpoint time {self.time!r} s is not step {self.steps} of {self.step_size} s")
         for name, sl in self.slaves.items():
             values = [float(v) for v in state["outputs"][name]["values"]]
-            self._out_lists[sl.index] = values
+            self._out_lists[self.step_transfers[name].index] = values
             if sl.n_out:
                 sl.out_buf[:] = values
 
-    def terminate(self) -> None:
+    def terminate(self) -> list[str]:
+        """``fmi2Terminate`` and ``fmi2FreeInstance`` of every component (each is tried even when
+        another failed) and the temporary folder removed.  A failure is not raised (the run's
+        outcome is already decided) but logged: a line in :attr:`messages` (fmu.log), a warning
+        of the ``orchestrator.master`` logger, and in the returned list (empty when all went well)."""
+        problems = []
         for name, sl in self.slaves.items():
-            try:
-                sl.fmu.terminate()
-            except Exception:
-                pass
-            try:
-                sl.fmu.freeInstance()
-            except Exception:
-                pass
+            for function, call in (("fmi2Terminate", sl.fmu.terminate), ("fmi2FreeInstance", sl.fmu.freeInstance)):
+                try:
+                    call()
+                except Exception as exc:
+                    detail = sl.detail() or one_line(str(exc)) or type(exc).__name__
+                    text = f"FMU '{name}': {function} at t = {self.time:g} s failed: {detail}"
+                    problems.append(text)
+                    self.messages.append(f"[{name}] error: {text}")
+                    log.warning(text)
         self.slaves.clear()
         shutil.rmtree(self._work, ignore_errors=True)
+        return problems

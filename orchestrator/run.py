@@ -388,7 +388,8 @@ def _main(argv=None) -> int:
                 summary[key] = _finite_or_none(master.value(var))
             except Exception:
                 summary[key] = None
-    master.terminate()
+    for problem in master.terminate():     # also in fmu.log
+        print(f"warning: {one_line(problem)}", file=sys.stderr)
     if ckpt_steps or resume:
         if keep_checkpoint and (out_dir / checkpoint.FILE).is_file():
             summary["checkpoint"] = str(out_dir / checkpoint.FILE)
