@@ -9,12 +9,11 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 from eddybrake import rigid_body
 from eddybrake.bodies import osculating_aei
-from eddybrake.checks import UNIT_NORM_TOL, is_unit_norm
 from eddybrake.vec import norm
 from fmu_common import FINITE, NON_NEGATIVE, POSITIVE, FmuSlave, symmetric_tensor
 from fmu_common.cases import start_values, start_vector
 from fmu_common.cores import (TENSOR_NAMES, chaser_initial_state, chaser_model, chaser_parameter_outputs,
-                              quaternion)
+                              quaternion_message)
 
 DEG = 180.0 / math.pi
 
@@ -107,10 +106,7 @@ class ChaserBody(FmuSlave):
             return str(exc)
         if norm(self.coil_axis_C) == 0.0:
             return "coil_axis_C must be a non-zero vector, got (0, 0, 0)"
-        nq = math.sqrt(sum(c * c for c in quaternion(self, "q0_CN")))
-        if not is_unit_norm(nq):
-            return f"q0_CN must be a unit quaternion (|q| = 1 within {UNIT_NORM_TOL:g}), got |q| = {nq:.9g}"
-        return None
+        return quaternion_message(self, "q0_CN")
 
     def _build_model(self, state):
         model = chaser_model(self, state)

@@ -13,8 +13,11 @@ as their components.  The slave itself, or ``orchestrator.monolithic.component_v
 """
 from __future__ import annotations
 
+import math
+
 from eddybrake import rigid_body
 from eddybrake.bodies import ChaserModel, TargetModel
+from eddybrake.checks import UNIT_NORM_TOL, is_unit_norm
 from eddybrake.guidance import EPS_R_DOT_MODES, INACCURACY_MODES, POINTING_LAWS, ControllerParams
 from eddybrake.vec import quat_normalize
 
@@ -33,6 +36,15 @@ JD_J2000 = 2451545.0
 def quaternion(p, base: str) -> tuple:
     """The quaternion variables ``<base>_w, _x, _y, _z`` (scalar first)."""
     return (getattr(p, f"{base}_w"), getattr(p, f"{base}_x"), getattr(p, f"{base}_y"), getattr(p, f"{base}_z"))
+
+
+def quaternion_message(p, base: str) -> str | None:
+    """The error message of a quaternion parameter ``<base>_w .. _z`` that breaks the unit-norm
+    rule (``eddybrake.checks.UNIT_NORM_TOL``); ``None`` when it keeps it."""
+    nq = math.sqrt(sum(c * c for c in quaternion(p, base)))
+    if not is_unit_norm(nq):
+        return f"{base} must be a unit quaternion (|q| = 1 within {UNIT_NORM_TOL:g}), got |q| = {nq:.9g}"
+    return None
 
 
 def _initial_state(p, body: str, axes: str) -> tuple:
@@ -98,6 +110,7 @@ def controller_params(p, mass_kg: float, inertia_C, coil_axis_C) -> ControllerPa
         d_th_m=p.d_th_m, seed=p.seed)
 
 
-__all__ = ["TENSOR_NAMES", "COIL_FIELD", "EARTH_FIELD", "JD_J2000", "quaternion", "target_initial_state",
+__all__ = ["TENSOR_NAMES", "COIL_FIELD", "EARTH_FIELD", "JD_J2000", "quaternion", "quaternion_message",
+           "target_initial_state",
            "target_model", "chaser_initial_state", "chaser_model", "chaser_parameter_outputs",
            "controller_params"]

@@ -14,13 +14,12 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 from eddybrake import rigid_body
 from eddybrake.bodies import osculating_aei
-from eddybrake.checks import UNIT_NORM_TOL, is_unit_norm
 from eddybrake.eddy import validate_tensor
 from eddybrake.energy import energy_integrals_N
 from eddybrake.vec import norm
 from fmu_common import FINITE, NON_NEGATIVE, POSITIVE, FmuSlave, Range, symmetric_tensor
 from fmu_common.cases import start_values, start_vector
-from fmu_common.cores import TENSOR_NAMES, quaternion, target_initial_state, target_model
+from fmu_common.cores import TENSOR_NAMES, quaternion_message, target_initial_state, target_model
 
 DEG = 180.0 / math.pi
 
@@ -129,10 +128,7 @@ class TargetBody(FmuSlave):
             validate_tensor(symmetric_tensor(self, "tensor_T"), "tensor_T")
         except ValueError as exc:
             return str(exc)
-        nq = math.sqrt(sum(c * c for c in quaternion(self, "q0_TN")))
-        if not is_unit_norm(nq):
-            return f"q0_TN must be a unit quaternion (|q| = 1 within {UNIT_NORM_TOL:g}), got |q| = {nq:.9g}"
-        return None         # the inputs (coil_axis_N ...) are checked at doStep, where they are used
+        return quaternion_message(self, "q0_TN")   # the inputs (coil_axis_N ...) are checked at doStep
 
     def _build_model(self, state):
         model = target_model(self, state)
