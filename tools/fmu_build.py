@@ -240,21 +240,14 @@ def postprocess_model_description(xml: bytes, default_experiment: Optional[dict]
                 units.append(unit)
     if problems:
         raise FmuBuildError("modelDescription.xml: " + "; ".join(problems))
-    try:
-        unit_element = unit_definitions(units)
-    except ValueError as exc:
-        raise FmuBuildError(str(exc)) from None
+    unit_element = _unit_definitions(units)
 
-    for old in root.findall("UnitDefinitions"):
-        root.remove(old)
     if root.find("DefaultExperiment") is None:
         if not default_experiment:
             raise FmuBuildError("no DefaultExperiment: set default_experiment on the slave class "
                                 "(pythonfmu.default_experiment.DefaultExperiment) or pass one")
         ET.SubElement(root, "DefaultExperiment", {k: repr(float(v)) for k, v in
                                                   default_experiment.items() if v is not None})
-    if units:
-        root.append(unit_element)
 
     structure = root.find("ModelStructure")
     if structure is not None:
@@ -280,14 +273,33 @@ def postprocess_model_description(xml: bytes, default_experiment: Optional[dict]
         for index in initial_unknowns:
             ET.SubElement(node, "Unknown", {"index": str(index)})
 
-    children = sorted(list(root), key=lambda e: _ROOT_ORDER.index(e.tag)
-                      if e.tag in _ROOT_ORDER else len(_ROOT_ORDER))
+    if root.get("generationDateAndTime") is not None:
+        root.set("generationDateAndTime", fmi2_date_and_time(root.get("generationDateAndTime")))
+    return _finish_model_description(root, unit_element if units else None, _ROOT_ORDER, "PythonFMU")
+
+
+def _unit_definitions(units: Sequence[str]) -> ET.Element:
+    """``UnitDefinitions`` of ``units`` (tools/fmu_units.py); an unknown unit is a FmuBuildError."""
+    try:
+        return unit_definitions(units)
+    except ValueError as exc:
+        raise FmuBuildError(str(exc)) from None
+
+
+def _finish_model_description(root: ET.Element, unit_element: Optional[ET.Element],
+                              order: Sequence[str], default_tool: str) -> bytes:
+    """The last steps of both post-processings: ``unit_element`` replaces the UnitDefinitions,
+    the children of the root in the standard's ``order``, our name in ``generationTool``,
+    indented UTF-8 with a final newline."""
+    for old in root.findall("UnitDefinitions"):
+        root.remove(old)
+    if unit_element is not None:
+        root.append(unit_element)
+    children = sorted(list(root), key=lambda e: order.index(e.tag) if e.tag in order else len(order))
     for child in list(root):
         root.remove(child)
     root.extend(children)
-    if root.get("generationDateAndTime") is not None:
-        root.set("generationDateAndTime", fmi2_date_and_time(root.get("generationDateAndTime")))
-    tool = root.get("generationTool", "PythonFMU")
+    tool = root.get("generationTool", default_tool)
     if "fmu_build" not in tool:
         root.set("generationTool", f"{tool} + eddybrake tools/fmu_build.py")
     ET.indent(root, space="  ")
@@ -543,26 +555,8 @@ def postprocess_model_description3(xml: bytes) -> bytes:
         problems.append("no DefaultExperiment (set default_experiment on the slave class)")
     if problems:
         raise FmuBuildError("modelDescription.xml (FMI 3.0): " + "; ".join(problems))
-    try:
-        unit_element = unit_definitions(units)
-    except ValueError as exc:
-        raise FmuBuildError(str(exc)) from None
-    for old in root.findall("UnitDefinitions"):
-        root.remove(old)
-    if units:
-        root.append(unit_element)
-    children = sorted(list(root), key=lambda e: _ROOT_ORDER3.index(e.tag)
-                      if e.tag in _ROOT_ORDER3 else len(_ROOT_ORDER3))
-    for child in list(root):
-        root.remove(child)
-    root.extend(children)
-    tool = root.get("generationTool", "PythonFMU3")
-    if "fmu_build" not in tool:
-        root.set("generationTool", f"{tool} + eddybrake tools/fmu_build.py")
-    ET.indent(root, space="  ")
-    buffer = io.BytesIO()
-    ET.ElementTree(root).write(buffer, encoding="UTF-8", xml_declaration=True)
-    return buffer.getvalue() + b"\n"
+    unit_element = _unit_definitions(units)
+    return _finish_model_description(root, unit_element if units else None, _ROOT_ORDER3, "PythonFMU3")
 
 
 def fmi2_script_of(script3: Path) -> Path:
