@@ -49,12 +49,12 @@ for p in (REPO, REPO / "src"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
+from tools.fmu_build import PROJECT_SCRIPTS  # noqa: E402
+
 H = 1.0
 ORDER = ("controller", "target", "chaser")
 TARGET_US = 15.0      # the goal: FMI layer <= 15 us per FMU per step
-SCRIPTS = {"target": REPO / "src" / "target_fmu" / "target_body.py",
-           "chaser": REPO / "src" / "chaser_fmu" / "chaser_body.py",
-           "controller": REPO / "src" / "controller_fmu" / "pd_controller.py"}
+SCRIPTS = PROJECT_SCRIPTS
 CLASSES = {"target": ("target_fmu.target_body", "TargetBody"),
            "chaser": ("chaser_fmu.chaser_body", "ChaserBody"),
            "controller": ("controller_fmu.pd_controller", "PdController")}

@@ -5,12 +5,9 @@ from pathlib import Path
 
 import pytest
 
+from tools.fmu_build import PROJECT_SCRIPTS as SCRIPTS
+
 REPO = Path(__file__).resolve().parents[1]
-SCRIPTS = {
-    "target": REPO / "src" / "target_fmu" / "target_body.py",
-    "chaser": REPO / "src" / "chaser_fmu" / "chaser_body.py",
-    "controller": REPO / "src" / "controller_fmu" / "pd_controller.py",
-}
 
 
 @pytest.fixture(scope="session")

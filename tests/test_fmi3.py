@@ -10,12 +10,9 @@ from pathlib import Path
 
 import pytest
 
+from tools.fmu_build import PROJECT_SCRIPTS3 as FMI3_SCRIPTS
+
 REPO = Path(__file__).resolve().parents[1]
-FMI3_SCRIPTS = {
-    "target": REPO / "src" / "target_fmu" / "target_body_fmi3.py",
-    "chaser": REPO / "src" / "chaser_fmu" / "chaser_body_fmi3.py",
-    "controller": REPO / "src" / "controller_fmu" / "pd_controller_fmi3.py",
-}
 N_STEPS = 200
 STEP = 1.0
 # inputs held at their start values (unit quaternions and axes, masses, inertias, coil data:

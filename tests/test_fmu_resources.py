@@ -13,7 +13,6 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
 
 _IMPORT_ALL = """
 import importlib, json, sys
@@ -67,7 +66,8 @@ def test_every_module_of_an_fmi2_fmu_imports_with_only_the_stdlib(project_fmus, 
 def test_every_module_of_an_fmi3_fmu_imports_with_only_the_stdlib(tmp_path):
     pytest.importorskip("pythonfmu3")
     from tools.fmu_build import build_fmu3
-    fmu = build_fmu3(REPO / "src" / "controller_fmu" / "pd_controller_fmi3.py", tmp_path / "fmus3")
+    from tools.fmu_build import PROJECT_SCRIPTS3
+    fmu = build_fmu3(PROJECT_SCRIPTS3["controller"], tmp_path / "fmus3")
     names, bad = _unimportable(fmu, tmp_path)
     assert "fmu_common.fmi3" in names and "eddybrake.tensor_fem" not in names
     assert not bad, f"{fmu.name} ships modules it cannot import: {bad}"

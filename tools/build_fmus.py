@@ -26,14 +26,9 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
+from tools.fmu_build import PROJECT_SCRIPTS as PROJECT_FMUS  # noqa: E402
 from tools.fmu_build import FmuBuildError, build_fmu  # noqa: E402
 from tools.fmu_crosscheck import CrossCheckError, make_project_cross_check  # noqa: E402
-
-PROJECT_FMUS = {
-    "target": REPO / "src" / "target_fmu" / "target_body.py",
-    "chaser": REPO / "src" / "chaser_fmu" / "chaser_body.py",
-    "controller": REPO / "src" / "controller_fmu" / "pd_controller.py",
-}
 
 
 def main(argv=None) -> int:

@@ -18,12 +18,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from tools.fmu_build import FMI3_OUT, FmuBuildError, build_fmu3  # noqa: E402
-
-FMI3_SCRIPTS = {
-    "target": REPO / "src" / "target_fmu" / "target_body_fmi3.py",
-    "chaser": REPO / "src" / "chaser_fmu" / "chaser_body_fmi3.py",
-    "controller": REPO / "src" / "controller_fmu" / "pd_controller_fmi3.py",
-}
+from tools.fmu_build import PROJECT_SCRIPTS3 as FMI3_SCRIPTS  # noqa: E402
 
 
 def main(argv=None) -> int:

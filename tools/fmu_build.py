@@ -48,6 +48,14 @@ SHIM_CACHE = REPO / "build" / "fmi2_shim"
 DEFAULT_PACKAGES = (SRC / "eddybrake", SRC / "fmu_common")
 INNER_BINARY_NAME = "pythonfmu-export.so"   # must match SHIM_INNER_NAME in the C source
 SHIM_MARKER = "fmi2_status_shim.txt"        # must match fmu_common.slave.SHIM_MARKER
+#: The project's FMI 2.0 FMU scripts by short name (make fmus, the tests' and benches' builds);
+#: the FMI 3.0 twins are PROJECT_SCRIPTS3 (``<script>_fmi3.py`` beside each).
+PROJECT_SCRIPTS = {
+    "target": SRC / "target_fmu" / "target_body.py",
+    "chaser": SRC / "chaser_fmu" / "chaser_body.py",
+    "controller": SRC / "controller_fmu" / "pd_controller.py",
+}
+PROJECT_SCRIPTS3 = {name: script.with_name(script.stem + "_fmi3.py") for name, script in PROJECT_SCRIPTS.items()}
 
 try:
     from tools import build_ccore
