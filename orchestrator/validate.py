@@ -37,7 +37,7 @@ from orchestrator.results_csv import read_columns  # noqa: E402
 from orchestrator.validation.figures import figures  # noqa: E402
 from orchestrator.validation.grid import (GRID, GRID_DISPLACEMENT_M, GRID_ROTATION_RAD,  # noqa: E402
                                           FIT_TOL_S_THETA, FIT_TOL_W_THETA, GRID_TEST, GridPoint,
-                                          _get_param, _grid_behaviour, _set_param, envelope_ratio,
+                                          Variant, _grid_behaviour, case_parameters, envelope_ratio,
                                           grid_point, make_variant, perturbation_runs, rows_grid,
                                           rows_perturbation, run_ssp, stability_grid)
 from orchestrator.validation.report import report_md  # noqa: E402
@@ -50,7 +50,7 @@ __all__ = ["Row", "rows_static", "rows_cosim", "rows_cases", "build", "main", "G
            "stability_grid", "rows_grid", "perturbation_runs", "rows_perturbation", "fit_damped_mode",
            "rows_envisat", "figures", "report_md", "DAY", "ROOT", "GRID_DISPLACEMENT_M",
            "GRID_ROTATION_RAD", "FIT_TOL_W", "FIT_TOL_S", "FIT_TOL_W_THETA", "FIT_TOL_S_THETA",
-           "_get_param", "_set_param", "_grid_behaviour"]   # the last three: for tests/test_stability_grid.py
+           "Variant", "case_parameters", "_grid_behaviour"]   # the last: for tests/test_stability_grid.py
 
 
 def build(md_path=ROOT / "docs" / "validation.md", fig_dir=ROOT / "docs" / "validation",

@@ -28,33 +28,36 @@ pytestmark = pytest.mark.skipif(not all((ROOT / "fmus" / f).is_file() for f in
 
 def test_make_variant_edits_the_parameters(tmp_path):
     """The variant carries the requested controller values, the displaced chaser and the rotated
-    attitude (checked against numpy: |r_C - r_T| grows by 1 cm, the coil axis turns by 0.5 mrad)."""
-    import zipfile
+    attitude as --set assignments on the case's archive (checked against numpy: |r_C - r_T| grows
+    by 1 cm, the coil axis turns by 0.5 mrad), and ssp.apply_overrides puts them in the structure."""
     from eddybrake.vec import quat_to_dcm
-    ssp = V.make_variant("sphere2d", tmp_path, tau_m=(1, 2, 3, 4, 5), delay=0.25,
-                         displacement_m=0.01, rotation_rad=5e-4, name="v")
-    with zipfile.ZipFile(ssp) as z:
-        names = set(z.namelist())
-        ctl = z.read("resources/controller.ssv").decode()
-        ch = z.read("resources/chaser.ssv").decode()
-    assert {"SystemStructure.ssd", "resources/PdController.fmu"} <= names
-    assert [V._get_param(ctl, f"tau_m{i}") for i in range(1, 6)] == [1, 2, 3, 4, 5]
-    assert V._get_param(ctl, "delay_s") == 0.25
-    src = ROOT / "ssp" / "sphere2d" / "resources"
-    ch0, tg = (src / "chaser.ssv").read_text(), (src / "target.ssv").read_text()
-    rT = np.array([V._get_param(tg, f"r0_TN_N.{a}") for a in "xyz"])
-    r0 = np.array([V._get_param(ch0, f"r0_CN_N.{a}") for a in "xyz"])
-    r1 = np.array([V._get_param(ch, f"r0_CN_N.{a}") for a in "xyz"])
+    from orchestrator.ssp import apply_overrides, load
+    var = V.make_variant("sphere2d", tau_m=(1, 2, 3, 4, 5), delay=0.25,
+                         displacement_m=0.01, rotation_rad=5e-4)
+    assert var.ssp == ROOT / "ssp" / "sphere2d.ssp"
+    new = {k: float(v) for k, v in (a.split("=") for a in var.sets)}
+    assert [new[f"controller.tau_m{i}"] for i in range(1, 6)] == [1, 2, 3, 4, 5]
+    assert new["controller.delay_s"] == 0.25 and new["controller.chi_cm"] == 0.0
+    old = V.case_parameters("sphere2d")
+    st = load(var.ssp, extract_dir=tmp_path)
+    apply_overrides(st, list(var.sets))
+    assert st.components["controller"].parameters["tau_m2"].value == 2.0
+    assert st.components["chaser"].parameters["r0_CN_N.x"].value == new["chaser.r0_CN_N.x"]
+    rT = np.array([old[f"target.r0_TN_N.{a}"] for a in "xyz"])
+    r0 = np.array([old[f"chaser.r0_CN_N.{a}"] for a in "xyz"])
+    r1 = np.array([new[f"chaser.r0_CN_N.{a}"] for a in "xyz"])
     assert np.linalg.norm(r1 - rT) - np.linalg.norm(r0 - rT) == pytest.approx(0.01, abs=1e-8)
     # along the line of sight: the angle between the offsets is round-off of ECI coordinates
     # (ulp of 7e6 m ~ 1e-9 m over 10 m)
     a, b = r1 - rT, r0 - rT
     assert np.linalg.norm(np.cross(a, b)) / (np.linalg.norm(a) * np.linalg.norm(b)) < 1e-9
-    q0 = [V._get_param(ch0, f"q0_CN_{a}") for a in "wxyz"]
-    q1 = [V._get_param(ch, f"q0_CN_{a}") for a in "wxyz"]
+    q0 = [old[f"chaser.q0_CN_{a}"] for a in "wxyz"]
+    q1 = [new[f"chaser.q0_CN_{a}"] for a in "wxyz"]
     R = np.array(quat_to_dcm(tuple(q1))) @ np.array(quat_to_dcm(tuple(q0))).T
     assert math.acos(min(1.0, (np.trace(R) - 1) / 2)) == pytest.approx(5e-4, rel=1e-6)
     assert abs(R[1, 0] - R[0, 1]) / 2 == pytest.approx(math.sin(5e-4), rel=1e-6)  # about +z
+    with pytest.raises(ValueError, match="5 values"):
+        V.make_variant("sphere2d", tau_m=(1, 2))
 
 
 def test_envelope_ratio_on_known_signals():

@@ -1,13 +1,12 @@
 """The stability grid and the perturbation runs of docs/validation.md: temporary variants of the
-ariane4 and sphere2d cases (:func:`make_variant`), co-simulated (:func:`run_ssp`) and classified
+ariane4 and sphere2d cases (:func:`make_variant`: parameter overrides), co-simulated (:func:`run_ssp`) and classified
 against the sampled-data verdicts of orchestrator/sampled.py.
 """
 from __future__ import annotations
 
 import json
 import math
-import re
-import shutil
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +21,7 @@ from orchestrator.validation.rows import FIT_TOL_S, FIT_TOL_W, ROOT, Row, fit_da
 
 @dataclass(frozen=True)
 class GridPoint:
-    """One co-simulation of a temporary variant of an SSP case (make_variant).
+    """One co-simulation of a variant of an SSP case (make_variant).
 
     ``tau_m``/``delay``/``law``: controller parameters (None keeps the case's); ``h``: the
     communication step (run.py --step); ``stop``: horizon [s], long enough for the predicted
@@ -65,77 +64,79 @@ GRID_DISPLACEMENT_M = 0.01
 GRID_ROTATION_RAD = 5e-4
 
 
-def _set_param(text, name, value):
-    """Replace the value of one ssv:Real / ssv:Integer parameter in an SSV file's text."""
-    pat = re.compile(r'(<ssv:Parameter name="' + re.escape(name) + r'"><ssv:(?:Real|Integer) value=")[^"]*')
-    new, n = pat.subn(lambda m: m.group(1) + repr(value), text)
-    if n != 1:
-        raise ValueError(f"parameter {name!r} must occur once in the SSV, found {n}")
-    return new
+@dataclass(frozen=True)
+class Variant:
+    """A case run with some parameters replaced: ``ssp`` the case's archive (ssp/<case>.ssp),
+    ``sets`` the ``COMPONENT.VARIABLE=VALUE`` assignments that run.py applies on top of its
+    parameter bindings (``--set``, ``ssp.apply_overrides``)."""
+    ssp: Path
+    sets: tuple
 
 
-def _get_param(text, name):
-    m = re.search(r'<ssv:Parameter name="' + re.escape(name) + r'"><ssv:(?:Real|Integer) value="([^"]*)"', text)
-    if m is None:
-        raise ValueError(f"parameter {name!r} not found in the SSV")
-    return float(m.group(1))
+def case_parameters(case) -> dict:
+    """``{"component.variable": value}`` of the parameters bound in ``ssp/<case>.ssp`` (ssp.load)."""
+    from orchestrator.ssp import load
+    with tempfile.TemporaryDirectory(prefix="eddybrake-variant-") as tmp:
+        st = load(ROOT / "ssp" / f"{case}.ssp", extract_dir=tmp)
+    return {f"{c.name}.{n}": p.value for c in st.components.values() for n, p in c.parameters.items()}
 
 
-def make_variant(case, out_dir, *, tau_m=None, delay=None, law=None, chi_cm=0.0,
-                 displacement_m=0.0, rotation_rad=0.0, name=None) -> Path:
-    """A temporary variant of ``ssp/<case>/`` packed as an .ssp with the built FMUs.
+def make_variant(case, *, tau_m=None, delay=None, law=None, chi_cm=0.0,
+                 displacement_m=0.0, rotation_rad=0.0) -> Variant:
+    """A variant of ``ssp/<case>.ssp``: the case with parameter overrides.
 
     ``tau_m`` (5 values), ``delay``, ``law``, ``chi_cm`` replace the controller's parameters
     (None keeps them).  ``displacement_m`` moves the chaser along the line of sight
     :math:`\\hat u = (r_C - r_T)/|r_C - r_T|` (the distance grows by it; velocity unchanged);
     ``rotation_rad`` turns the chaser's initial attitude about the orbit normal
     :math:`\\hat n = r_T\\times v_T/|\\cdot|` (N frame): :math:`q_{CN}' = q(\\hat n, \\alpha)\\,q_{CN}`.
+    Every assignment is checked against the FMUs by ``ssp.apply_overrides`` here (SSPError).
     """
     from eddybrake import vec
-    from orchestrator.ssp_pack import pack
-    src = ROOT / "ssp" / case
-    name = name or f"{case}_variant"
-    folder = Path(out_dir) / name
-    if folder.exists():
-        shutil.rmtree(folder)
-    shutil.copytree(src, folder)
-    res = folder / "resources"
-    ctl = (res / "controller.ssv").read_text()
+    from orchestrator.ssp import apply_overrides, load
+    sets = {}
     if tau_m is not None:
         if len(tau_m) != 5:
             raise ValueError(f"tau_m must have 5 values, got {len(tau_m)}")
         for i, v in enumerate(tau_m, 1):
-            ctl = _set_param(ctl, f"tau_m{i}", float(v))
+            sets[f"controller.tau_m{i}"] = float(v)
     if delay is not None:
-        ctl = _set_param(ctl, "delay_s", float(delay))
+        sets["controller.delay_s"] = float(delay)
     if law is not None:
-        ctl = _set_param(ctl, "pointing_law", int(law))
+        sets["controller.pointing_law"] = int(law)
     if chi_cm is not None:
-        ctl = _set_param(ctl, "chi_cm", float(chi_cm))
-    (res / "controller.ssv").write_text(ctl)
+        sets["controller.chi_cm"] = float(chi_cm)
     if displacement_m or rotation_rad:
-        ch, tg = (res / "chaser.ssv").read_text(), (res / "target.ssv").read_text()
-        rC = tuple(_get_param(ch, f"r0_CN_N.{a}") for a in "xyz")
-        rT = tuple(_get_param(tg, f"r0_TN_N.{a}") for a in "xyz")
-        vT = tuple(_get_param(tg, f"v0_TN_N.{a}") for a in "xyz")
+        par = case_parameters(case)
+        rC = tuple(float(par[f"chaser.r0_CN_N.{a}"]) for a in "xyz")
+        rT = tuple(float(par[f"target.r0_TN_N.{a}"]) for a in "xyz")
+        vT = tuple(float(par[f"target.v0_TN_N.{a}"]) for a in "xyz")
         if displacement_m:
             u = vec.unit(vec.sub(rC, rT))
             for a, x in zip("xyz", vec.axpy(displacement_m, u, rC)):
-                ch = _set_param(ch, f"r0_CN_N.{a}", x)
+                sets[f"chaser.r0_CN_N.{a}"] = x
         if rotation_rad:
-            q = tuple(_get_param(ch, f"q0_CN_{a}") for a in "wxyz")
+            q = tuple(float(par[f"chaser.q0_CN_{a}"]) for a in "wxyz")
             qr = vec.quat_from_axis_angle(vec.unit(vec.cross(rT, vT)), rotation_rad)
             for a, x in zip("wxyz", vec.quat_normalize(vec.quat_mul(qr, q))):
-                ch = _set_param(ch, f"q0_CN_{a}", x)
-        (res / "chaser.ssv").write_text(ch)
-    return pack(folder, ROOT / "fmus", Path(out_dir) / f"{name}.ssp")
+                sets[f"chaser.q0_CN_{a}"] = x
+    variant = Variant(ROOT / "ssp" / f"{case}.ssp", tuple(f"{k}={v!r}" for k, v in sets.items()))
+    with tempfile.TemporaryDirectory(prefix="eddybrake-variant-") as tmp:
+        apply_overrides(load(variant.ssp, extract_dir=tmp), list(variant.sets))
+    return variant
 
 
 def run_ssp(ssp, out_dir, stop, step=None, interval=None, conditions=True):
-    """orchestrator.run.main on an .ssp; returns (exit code, summary, results.csv path)."""
+    """orchestrator.run.main on an .ssp or a :class:`Variant` (its ``sets`` passed as ``--set``);
+    returns (exit code, summary, results.csv path)."""
     from orchestrator import run
+    sets = ()
+    if isinstance(ssp, Variant):
+        ssp, sets = ssp.ssp, ssp.sets
     args = [str(ssp), "--stop-time", repr(float(stop)), "--no-plots", "--quiet",
             "--output-dir", str(out_dir)]
+    for a in sets:
+        args += ["--set", a]
     if step is not None:
         args += ["--step", repr(float(step))]
     if interval is not None:
@@ -181,7 +182,7 @@ def envelope_ratio(t, y, period, detrend=True):
 
 
 def _case_law(case) -> int:
-    return int(_get_param((ROOT / "ssp" / case / "resources" / "controller.ssv").read_text(), "pointing_law"))
+    return int(case_parameters(case)["controller.pointing_law"])
 
 
 def _mode(k, c, h, delay):
@@ -195,7 +196,7 @@ def grid_point(p: GridPoint, work_dir) -> dict:
     """Build, run and classify one grid point; compare with the sampled-data verdict."""
     wd = Path(work_dir) / f"grid_{p.case}_{abs(hash(p)) % 10 ** 8}"
     wd.mkdir(parents=True, exist_ok=True)
-    ssp = make_variant(p.case, wd, tau_m=p.tau_m, delay=p.delay, law=p.law, chi_cm=0.0,
+    ssp = make_variant(p.case, tau_m=p.tau_m, delay=p.delay, law=p.law, chi_cm=0.0,
                        displacement_m=GRID_DISPLACEMENT_M, rotation_rad=GRID_ROTATION_RAD)
     t0 = time.perf_counter()
     rc, summ, csv_path = run_ssp(ssp, wd / "run", p.stop, p.h, p.interval)
@@ -307,12 +308,12 @@ def perturbation_runs(work_dir, stop_r=600.0, stop_theta=4.0):
     _, s_r, w_r = _mode(*g["distance"], h, 0.0)
     _, s_t, w_t = _mode(*g["pointing"], h, 0.0)
     out = {"h": h, "lin_r": lin_r, "lin_t": lin_t, "samp_r": complex(s_r, w_r), "samp_t": complex(s_t, w_t)}
-    ssp = make_variant("sphere2d", wd, chi_cm=None, displacement_m=0.01, name="sphere2d_dr")
+    ssp = make_variant("sphere2d", chi_cm=None, displacement_m=0.01)
     _, _, csv_path = run_ssp(ssp, wd / "sphere2d_dr_run", stop_r, None, 0.1)
     c = read_columns(csv_path, ("controller.eps_r",))
     out["fit_r"] = fit_damped_mode(c["time"], c["controller.eps_r"], lin_r.imag)
     out["data_r"] = (c["time"], c["controller.eps_r"])
-    ssp = make_variant("sphere2d", wd, chi_cm=None, rotation_rad=5e-4, name="sphere2d_dtheta")
+    ssp = make_variant("sphere2d", chi_cm=None, rotation_rad=5e-4)
     _, _, csv_path = run_ssp(ssp, wd / "sphere2d_dtheta_run", stop_theta, None, h)
     c = read_columns(csv_path, ("controller.eps_theta",))
     t, e = c["time"], c["controller.eps_theta"]
