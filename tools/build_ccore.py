@@ -52,22 +52,25 @@ def build(out: Path = PACKAGE, sanitize: bool = False, quiet: bool = False) -> l
     built = []
     for src in sources():
         target = out / (src.stem + suffix)
-        cmd = compiler() + COMMON_FLAGS + (SANITIZE_FLAGS if sanitize else RELEASE_FLAGS) + [
-            f"-I{include}", f"-I{CSRC}", str(src), "-o", str(target), "-lm"]
-        if not quiet:
-            print(" ".join(shlex.quote(c) for c in cmd))
-        # into a new file, then renamed over the old one: a process that has the old module
-        # loaded keeps its mapping intact (writing into the loaded file could crash it)
-        tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-        cmd[cmd.index(str(target))] = str(tmp)
-        try:
-            subprocess.run(cmd, check=True)
-            os.replace(tmp, target)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
-        built.append(target)
+        built.append(_compile(compiler() + COMMON_FLAGS + (SANITIZE_FLAGS if sanitize else RELEASE_FLAGS)
+                              + [f"-I{include}", f"-I{CSRC}", str(src)], target, quiet))
     return built
+
+
+def _compile(args: list[str], target: Path, quiet: bool) -> Path:
+    """Run ``args -o target -lm`` (printed unless ``quiet``), into a new file then renamed over
+    ``target``: a process that has the old module loaded keeps its mapping intact (writing into
+    the loaded file could crash it)."""
+    if not quiet:
+        print(" ".join(shlex.quote(c) for c in args + ["-o", str(target), "-lm"]))
+    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+    try:
+        subprocess.run(args + ["-o", str(tmp), "-lm"], check=True)
+        os.replace(tmp, target)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return target
 
 
 #: The master's compiled Gauss-Seidel step (plain C, loaded with ctypes; orchestrator/master.py).
@@ -78,17 +81,7 @@ MASTER_STEP = REPO / "orchestrator" / "_gs_step.so"
 def build_master_step(target: Path = MASTER_STEP, quiet: bool = False) -> Path:
     """Compile the master's step (no Python headers: a plain shared library), warnings as
     errors, into ``target`` (written under another name, then renamed)."""
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-    cmd = compiler() + COMMON_FLAGS + RELEASE_FLAGS + [str(MASTER_STEP_SOURCE), "-o", str(tmp), "-lm"]
-    if not quiet:
-        print(" ".join(shlex.quote(c) for c in cmd))
-    try:
-        subprocess.run(cmd, check=True)
-        os.replace(tmp, target)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return target
+    return _compile(compiler() + COMMON_FLAGS + RELEASE_FLAGS + [str(MASTER_STEP_SOURCE)], target, quiet)
 
 
 def main(argv=None) -> int:

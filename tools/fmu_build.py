@@ -384,19 +384,24 @@ def _installed_pythonfmu_in_use() -> bool:
 
 def _build_in_child(script, out_dir, packages, extra_files, default_experiment, shim, validate) -> Path:
     """:func:`build_fmu` in a fresh Python process (same arguments); its errors as FmuBuildError."""
-    import json
     args = {"script": str(script), "out_dir": str(out_dir), "packages": [str(p) for p in packages],
             "extra_files": [str(p) for p in extra_files], "default_experiment": default_experiment,
             "shim": shim, "validate": validate}
+    return _run_in_child("build_fmu", args, f"building {script} in a child process failed")
+
+
+def _run_in_child(function: str, args: dict, failure: str) -> Path:
+    """``tools.fmu_build.<function>(**args)`` in a fresh Python process; the FMU path it prints,
+    or a FmuBuildError with the child's message (``failure (exit N)`` when it has none)."""
+    import json
     code = ("import json, sys; sys.path[:0] = [sys.argv[2], sys.argv[3]]\n"
-            "from tools.fmu_build import build_fmu, FmuBuildError\n"
-            "try:\n    print(build_fmu(**json.loads(sys.argv[1])))\n"
+            f"from tools.fmu_build import {function}, FmuBuildError\n"
+            f"try:\n    print({function}(**json.loads(sys.argv[1])))\n"
             "except FmuBuildError as exc:\n    print(exc, file=sys.stderr); sys.exit(3)\n")
     done = subprocess.run([sys.executable, "-c", code, json.dumps(args), str(REPO), str(SRC)],
                           capture_output=True, text=True, cwd=str(REPO))
     if done.returncode != 0:
-        raise FmuBuildError(done.stderr.strip() or f"building {script} in a child process failed "
-                            f"(exit {done.returncode})")
+        raise FmuBuildError(done.stderr.strip() or f"{failure} (exit {done.returncode})")
     return Path(done.stdout.strip().splitlines()[-1])
 
 
@@ -588,17 +593,8 @@ def build_fmu3(script: Path | str, out_dir: Path | str = FMI3_OUT, validate: boo
     ``canSerializeFMUState`` and ``canHandleVariableCommunicationStepSize`` are on (pythonfmu3
     writes the last one false unless asked); ``fmpy validate`` must find no problem.
     """
-    import json
     args = {"script": str(script), "out_dir": str(out_dir), "validate": validate}
-    code = ("import json, sys; sys.path[:0] = [sys.argv[2], sys.argv[3]]\n"
-            "from tools.fmu_build import _build_fmu3_here, FmuBuildError\n"
-            "try:\n    print(_build_fmu3_here(**json.loads(sys.argv[1])))\n"
-            "except FmuBuildError as exc:\n    print(exc, file=sys.stderr); sys.exit(3)\n")
-    done = subprocess.run([sys.executable, "-c", code, json.dumps(args), str(REPO), str(SRC)],
-                          capture_output=True, text=True, cwd=str(REPO))
-    if done.returncode != 0:
-        raise FmuBuildError(done.stderr.strip() or f"building {script} failed (exit {done.returncode})")
-    return Path(done.stdout.strip().splitlines()[-1])
+    return _run_in_child("_build_fmu3_here", args, f"building {script} failed")
 
 
 def _build_fmu3_here(script: str, out_dir: str, validate: bool = True) -> Path:
