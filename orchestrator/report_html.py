@@ -24,6 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator import results_csv
+from orchestrator.results_csv import read_header
+
 DEG = 180.0 / math.pi
 N_BINS = 1200
 WINDOW_ROWS = 250
@@ -74,19 +77,11 @@ def _series_value(key: str, cols: dict) -> np.ndarray:
     return cols[key]
 
 
-def read_header(csv_path: Path) -> list[str]:
-    with open(csv_path, encoding="utf-8") as f:
-        return f.readline().rstrip("\n").split(",")
-
-
 def read_columns(csv_path: Path, names: list[str]) -> dict[str, np.ndarray]:
-    """The columns ``names`` (and ``time``) of a results.csv as float arrays (Booleans as 0/1)."""
-    import pandas as pd
+    """The columns ``names`` that the file has (and ``time``) as float arrays, Booleans as 0/1
+    (orchestrator/results_csv.py, the one results.csv reader)."""
     header = read_header(csv_path)
-    use = ["time"] + [n for n in dict.fromkeys(names) if n in header and n != "time"]
-    df = pd.read_csv(csv_path, usecols=use, true_values=["True"], false_values=["False"],
-                     engine="c", on_bad_lines="skip")
-    return {c: pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float) for c in use}
+    return results_csv.read_columns(csv_path, [n for n in dict.fromkeys(names) if n in header])
 
 
 def reduce_series(t: np.ndarray, ys: dict[str, np.ndarray], events=(), n_bins: int = N_BINS,
