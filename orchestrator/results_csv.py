@@ -1,12 +1,13 @@
 """The one reader of a results.csv (the master's recording, run.py --output-dir DIR).
 
-Format (written by orchestrator/master.py, read by FMPy's ``fmpy.util.read_csv`` too): one header
-row of variable names, ``time`` first, then one row per output point, Reals as Python ``repr``
-and Booleans as ``True``/``False``.  Rows whose length is not the header's (a run cut off while
-writing its last line) are skipped.  Values are parsed correctly rounded (numpy's string cast, as
-Python's ``float``), so a column read here equals, double for double, what the master recorded.
+Format (written by orchestrator/recorder.py; FMPy's ``fmpy.util.read_csv`` reads it too when it
+holds no Booleans): one header row of variable names, ``time`` first, then one row per output
+point, values as Python ``repr`` (Booleans ``True``/``False``).  Rows whose length is not the
+header's (a run cut off while writing its last line) are skipped.  Values are parsed correctly
+rounded (numpy's string cast, as Python's ``float``), so a column read here equals, double for
+double, what the master recorded (tests/test_results_csv.py).
 
-Used by orchestrator/plots.py, orchestrator/validate.py, orchestrator/nonlinear2d.py and the sweep.
+Used by plots.py, report_html.py, nonlinear2d.py, validation/, the sweep and tools/envisat_report.py.
 """
 from __future__ import annotations
 
