@@ -220,11 +220,8 @@ def accuracy(n_points: int = 400) -> str:
 
 
 def main() -> None:
-    rows = run()
-    print(f"{'ours':32s} {'us':>7s}   {'baseline':44s} {'us':>8s} {'speed-up':>9s}")
-    for row in rows:
-        print(f"{row['name']:32s} {row['us_per_call']:7.2f}   {row['baseline']:44s} "
-              f"{row['baseline_us']:8.2f} {row['baseline_us'] / row['us_per_call']:8.1f}x")
+    from rows_table import print_rows
+    print_rows(run(), "ours")
     print(_check_baselines())
     if "--accuracy" in sys.argv:
         print(accuracy())

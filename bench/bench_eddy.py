@@ -97,11 +97,8 @@ def run() -> list[dict]:
 
 
 def main() -> None:
-    rows = run()
-    print(f"{'function':28s} {'us/call':>9s}  {'baseline':16s} {'us/call':>9s} {'ratio':>7s}")
-    for row in rows:
-        print(f"{row['name']:28s} {row['us_per_call']:9.2f}  {row['baseline']:16s} "
-              f"{row['baseline_us']:9.2f} {row['ratio']:7.1f}x")
+    from rows_table import print_rows
+    print_rows(run())
 
 
 if __name__ == "__main__":

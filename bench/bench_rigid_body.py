@@ -122,11 +122,8 @@ def run(number: int = 20000) -> list[dict]:
 
 
 def main() -> None:
-    rows = run()
-    print(f"{'case':38s} {'us/call':>9s}   {'baseline':22s} {'us/call':>9s} {'ratio':>7s}")
-    for r in rows:
-        print(f"{r['name']:38s} {r['us_per_call']:9.2f}   {r['baseline']:22s} "
-              f"{r['baseline_us']:9.2f} {r['ratio']:7.1f}")
+    from rows_table import print_rows
+    print_rows(run(), "case")
 
 
 if __name__ == "__main__":
