@@ -15,7 +15,7 @@ from .designs import Case, grid_design, parse_param, random_design
 from .executors import SerialExecutor, _bar, execute, make_executor
 from .plots import plot_convergence, plot_histograms, plot_rank, plot_vs_params
 from .specs import RunSpec, canonical_sets, run_spec
-from .storage import read_table, write_table
+from .storage import read_table, table_params, write_table
 
 
 def _finish_rows(rows, points, params):
@@ -370,11 +370,7 @@ def cmd_plot(args) -> int:
     if not table.is_file():
         raise UsageError(f"plot: {table}: no such file")
     rows = read_table(table)
-    with open(table, newline="") as f:
-        header = next(csv.reader(f), [])
-    if "status" not in header or "run_id" not in header:
-        raise UsageError(f"plot: {table} is not a sweep table (no run_id/status columns)")
-    params = header[header.index("run_id") + 1:header.index("status")]
+    params = table_params(table, "plot")
     out = Path(args.out or table.parent)
     out.mkdir(parents=True, exist_ok=True)
     made = [plot_vs_params(rows, params, out, y=args.y, name=f"{args.y}_vs_params.png", title=args.title)]
@@ -399,11 +395,7 @@ def cmd_report(args) -> int:
     table = out / "results.csv"
     if not table.is_file():
         raise UsageError(f"report: {table}: no such file (DIR must be the --out folder of a sweep)")
-    with open(table, newline="") as f:
-        header = next(csv.reader(f), [])
-    if "status" not in header or "run_id" not in header:
-        raise UsageError(f"report: {table} is not a sweep table (no run_id/status columns)")
-    params = header[header.index("run_id") + 1:header.index("status")]
+    params = table_params(table, "report")
     meta = {}
     if (out / "sweep.json").is_file():
         try:

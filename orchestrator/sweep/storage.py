@@ -5,7 +5,7 @@ import csv
 import os
 from pathlib import Path
 
-from .base import OUTCOMES
+from .base import OUTCOMES, UsageError
 
 
 def write_table(rows: list[dict], params: list[str], out: Path) -> list[str]:
@@ -49,3 +49,13 @@ def read_table(path: Path) -> list[dict]:
             return v
     with open(path, newline="") as f:
         return [{k: conv(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+def table_params(path: Path, command: str) -> list[str]:
+    """The parameter columns of a sweep table (between ``run_id`` and ``status``); UsageError
+    naming ``command`` if the file is not a sweep table."""
+    from orchestrator.results_csv import read_header
+    header = read_header(path)
+    if "status" not in header or "run_id" not in header:
+        raise UsageError(f"{command}: {path} is not a sweep table (no run_id/status columns)")
+    return header[header.index("run_id") + 1:header.index("status")]
