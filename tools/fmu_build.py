@@ -481,13 +481,16 @@ def build_fmu(script: Path | str, out_dir: Path | str = REPO / "fmus",
         sys.modules.pop(module_name, None)   # a later FMU load must import the FMU's copy
         if stale is not None:
             sys.modules[module_name] = stale
+    return _validated(target) if validate else target
 
-    if validate:
-        from fmpy.validation import validate_fmu
-        problems = validate_fmu(str(target))
-        if problems:
-            raise FmuBuildError(f"fmpy validate found {len(problems)} problem(s) in {target}:\n  "
-                                + "\n  ".join(problems))
+
+def _validated(target: Path) -> Path:
+    """``target`` if ``fmpy validate`` finds no problem in it, else a FmuBuildError listing them."""
+    from fmpy.validation import validate_fmu
+    problems = validate_fmu(str(target))
+    if problems:
+        raise FmuBuildError(f"fmpy validate found {len(problems)} problem(s) in {target}:\n  "
+                            + "\n  ".join(problems))
     return target
 
 
@@ -642,11 +645,5 @@ def _build_fmu3_here(script: str, out_dir: str, validate: bool = True) -> Path:
             for module in ccore:      # this interpreter's build only, as build_fmu
                 zout.write(module, CCORE_RESOURCES + module.name)
         os.replace(tmp_target, target)
-    if validate:
-        from fmpy.validation import validate_fmu
-        problems = validate_fmu(str(target))
-        if problems:
-            raise FmuBuildError(f"fmpy validate found {len(problems)} problem(s) in {target}:\n  "
-                                + "\n  ".join(problems))
-    return target
+    return _validated(target) if validate else target
 
