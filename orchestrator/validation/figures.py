@@ -8,6 +8,15 @@ import numpy as np
 from orchestrator.validation.rows import DAY, _paper_roots
 
 
+def _save(fig, out, key, path):
+    """Lay out, write (110 dpi) and close one figure; ``out[key]`` = its path."""
+    import matplotlib.pyplot as plt
+    fig.tight_layout()
+    out[key] = path
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def figures(data, fig_dir):
     import matplotlib
     matplotlib.use("Agg")
@@ -32,10 +41,7 @@ def figures(data, fig_dir):
         else:
             ax.set_title("sphere example: roots of |Δ(s)|")
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    out["roots"] = fig_dir / "roots.png"
-    fig.savefig(out["roots"], dpi=110)
-    plt.close(fig)
+    _save(fig, out, "roots", fig_dir / "roots.png")
     # 3D vs 2D
     if "cmp" in data:
         c = data["cmp"]
@@ -49,10 +55,7 @@ def figures(data, fig_dir):
         axs[0, 0].legend(fontsize=8)
         for ax in axs[1]:
             ax.set_xlabel("t [s]")
-        fig.tight_layout()
-        out["traj"] = fig_dir / "sphere2d_3d_vs_2d.png"
-        fig.savefig(out["traj"], dpi=110)
-        plt.close(fig)
+        _save(fig, out, "traj", fig_dir / "sphere2d_3d_vs_2d.png")
     # stability grid and perturbations
     if "grid" in data:
         fig, axs = plt.subplots(1, 2, figsize=(11, 4))
@@ -72,10 +75,7 @@ def figures(data, fig_dir):
             if ax.lines:
                 ax.legend(fontsize=6)
         axs[1].set_xscale("symlog", linthresh=10)
-        fig.tight_layout()
-        out["grid"] = fig_dir / "stability_grid.png"
-        fig.savefig(out["grid"], dpi=110)
-        plt.close(fig)
+        _save(fig, out, "grid", fig_dir / "stability_grid.png")
     if "pert" in data:
         pr = data["pert"]
         fig, axs = plt.subplots(1, 2, figsize=(11, 4))
@@ -95,10 +95,7 @@ def figures(data, fig_dir):
         axs[1].legend(fontsize=8)
         fig.suptitle("sphere2d small perturbations (linear: −5e-4 ± 0.2i, −5 ± 8.66i; sampled h = 0.01 s: "
                      "−4e-4 ± 0.2i, −4.99 ± 8.96i)", fontsize=9)
-        fig.tight_layout()
-        out["pert"] = fig_dir / "sphere2d_perturbations.png"
-        fig.savefig(out["pert"], dpi=110)
-        plt.close(fig)
+        _save(fig, out, "pert", fig_dir / "sphere2d_perturbations.png")
     # Figure 1
     d, fr, cv = data["fig1"]
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -109,10 +106,7 @@ def figures(data, fig_dir):
     ax.set_title("Figure 1 analogue: eq (1), baseline coil, exact loop field")
     ax.legend(fontsize=8)
     ax.grid(True, which="both", lw=0.3)
-    fig.tight_layout()
-    out["fig1"] = fig_dir / "figure1.png"
-    fig.savefig(out["fig1"], dpi=110)
-    plt.close(fig)
+    _save(fig, out, "fig1", fig_dir / "figure1.png")
     # Figure 16/17
     g = data["fig16"]
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
@@ -128,8 +122,5 @@ def figures(data, fig_dir):
     axs[1].set_ylabel("|F| [N]")
     axs[1].set_title("Figure 17 analogue (B_Gt = 150 µT, d = 10 m)")
     axs[1].legend(fontsize=8)
-    fig.tight_layout()
-    out["fig16"] = fig_dir / "figure16_17.png"
-    fig.savefig(out["fig16"], dpi=110)
-    plt.close(fig)
+    _save(fig, out, "fig16", fig_dir / "figure16_17.png")
     return out
