@@ -81,19 +81,17 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     first_stop, first_warning = FirstTrue(stops, sources), FirstTrue(warns, sources)
     hits = collections.Counter()
 
-    def run_mono(out):
-        step = mono.step
-        t0 = clock()
-        for _ in range(BATCH):
-            step()
-        out["monolithic"].append(clock() - t0)
+    def batch_of(step, key):
+        """A contender: BATCH calls of ``step``, their time appended to ``out[key]``."""
+        def run(out):
+            t0 = clock()
+            for _ in range(BATCH):
+                step()
+            out[key].append(clock() - t0)
+        return run
 
-    def run_bare(out):
-        step = bare.do_step
-        t0 = clock()
-        for _ in range(BATCH):
-            step()
-        out["cosim"].append(clock() - t0)
+    run_mono = batch_of(mono.step, "monolithic")
+    run_bare = batch_of(bare.do_step, "cosim")
 
     def run_cond(out):
         step = cond.do_step
