@@ -310,7 +310,7 @@ class Master:
     watch: list[str] = field(default_factory=list)  # read every step (stop conditions)
     check_finite: bool = True
     compiled_step: bool | str = "auto"       # serial Gauss-Seidel step in C (module docstring)
-    order: list[str] = field(default_factory=list)
+    order: list[str] = field(default_factory=list)  # step order; [] = derived (:meth:`_step_order`)
     time: float = 0.0
     steps: int = 0
 
@@ -325,6 +325,8 @@ class Master:
         self.slaves: dict[str, _Slave] = {}
         self.messages: list[str] = []
         self._cstep = None
+        self.order_given = bool(self.order)
+        self.order_warning: str | None = None  # set when a cycle was ordered by the SSD's element order
 
     # --- set-up --------------------------------------------------------------------------------
 
@@ -356,17 +358,37 @@ class Master:
         self._build_routes()
 
     def _step_order(self) -> list[str]:
+        """The order the components step in (and are read and set in during initialisation).
+
+        Given (``Master(order=[...])``, ``run.py --order``, the SSD's ``eb:StepOrder``): checked to
+        name every component once.  Derived otherwise: a topological order of the connection graph,
+        ties and cycles resolved by the SSD's element order (a cycle is broken at the first
+        component of the SSD that is still waiting, docs/master.md); for a Gauss-Seidel master a
+        cycle ordered so sets :attr:`order_warning`, since the results depend on that order."""
         names = list(self.structure.components)
+        if self.order_given:
+            order = list(self.order)
+            if sorted(order) != sorted(names) or len(set(order)) != len(order):
+                raise ValueError(f"step order {', '.join(order)}: must name each component once "
+                                 f"({', '.join(names)})")
+            return order
         deps = {n: set() for n in names}
         for c in self.structure.connections:
             if c.start_element != c.end_element:
                 deps[c.end_element].add(c.start_element)
-        order, done = [], set()
+        order, done, broken = [], set(), []
         while len(order) < len(names):
             ready = [n for n in names if n not in done and deps[n] <= done]
             pick = ready[0] if ready else next(n for n in names if n not in done)
+            if not ready:
+                broken.append(pick)
             order.append(pick)
             done.add(pick)
+        if broken and self.algorithm == "gauss-seidel":
+            self.order_warning = (
+                f"the connections form a cycle; the Gauss-Seidel step order {', '.join(order)} breaks it at "
+                f"{', '.join(broken)} by the SSD's element order (name the order with run.py --order or the "
+                "SSD's eb:StepOrder, docs/master.md)")
         return order
 
     def _build_routes(self) -> None:

@@ -12,6 +12,8 @@ and ``--resume DIR`` continues a killed or interrupted run from it, bit for bit.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import enum
 import json
 import math
 import signal
@@ -62,6 +64,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="override a parameter of the SSP, in the FMU variable's unit, e.g. "
                         "'controller.tau_m1=25' (repeatable; highest precedence)")
     p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    p.add_argument("--order", metavar="A,B,...",
+                   help="the Gauss-Seidel step order, every component once, e.g. 'controller,target,chaser' "
+                        "(default: the SSD's eb:StepOrder, else derived from the connections, a cycle broken "
+                        "by the SSD's element order with a warning; docs/master.md)")
     p.add_argument("--parallel", help=argparse.SUPPRESS)   # removed: parse_args ignores it with a note
     p.add_argument("--output-interval", type=float, help="recording interval [s] (default: every step)")
     p.add_argument("--output-dir", default=None, help="results folder (default: results/<system name>)")
@@ -93,6 +99,20 @@ def parse_args(argv=None) -> argparse.Namespace:
               "with the compiled physics); the run steps in one process, with the same results", file=sys.stderr)
     del args.parallel
     return args
+
+
+def step_order_annotation(structure) -> list[str]:
+    """The components of ``<eb:StepOrder components="a,b,c"/>`` in the ``org.eddybrake.run``
+    annotation (docs/ssp.md), or [] when there is none."""
+    a = structure.annotations.get(RUN_ANNOTATION)
+    el = None if a is None else a.find(".//eb:StepOrder", {"eb": EB_NS})
+    if el is None:
+        return []
+    order = [n.strip() for n in (el.get("components") or "").split(",") if n.strip()]
+    if not order:
+        raise SSPError(f"{structure.ssd_path}: {RUN_ANNOTATION} annotation: eb:StepOrder needs the attribute "
+                       "components (comma-separated component names)")
+    return order
 
 
 def case_annotation(structure):
@@ -159,6 +179,7 @@ def _resumed_args(args: argparse.Namespace) -> tuple[argparse.Namespace, dict]:
     stored.pop("parallel", None)               # checkpoints written when --parallel existed (how it stepped)
     stored.setdefault("no_report", False)      # checkpoints written before report.html
     stored.setdefault("report_js", None)
+    stored.setdefault("order", None)           # checkpoints written before --order
     if set(stored) != set(defaults):
         raise CheckpointError(f"{out_dir / checkpoint.FILE}: the checkpoint's options "
                               f"({', '.join(sorted(stored))}) are not those of this run.py")
@@ -192,6 +213,7 @@ class Plan:
     conditions: list
     summary_keys: dict
     fingerprint: str | None
+    order: list = ()           # the step order given (--order, eb:StepOrder), () = derived by the master
 
 
 def prepare(args: argparse.Namespace) -> Plan:
@@ -213,8 +235,15 @@ def prepare(args: argparse.Namespace) -> Plan:
         structure = load(ssp_path, allow_unknown_parameters=args.allow_unknown_parameters)
         apply_overrides(structure, getattr(args, "set", None) or [])
         case_conds, summary_keys, case_interval = case_annotation(structure)
+        order = step_order_annotation(structure)
     except SSPError as exc:
         raise InputError(str(exc)) from None
+    if args.order is not None:
+        order = [n.strip() for n in args.order.split(",") if n.strip()]
+    if order and (sorted(order) != sorted(structure.components) or len(set(order)) != len(order)):
+        where = "--order" if args.order is not None else f"{ssp_path}: eb:StepOrder"
+        raise InputError(f"{where} {','.join(order)}: must name each component once "
+                         f"({', '.join(structure.components)})")
     step = args.step if args.step is not None else structure.step_size
     stop = args.stop_time if args.stop_time is not None else structure.stop_time
     step_from = "--step" if args.step is not None else f"{args.ssp}: osp:FixedStepAlgorithm baseStepSize"
@@ -275,155 +304,224 @@ def prepare(args: argparse.Namespace) -> Plan:
         raise InputError(f"{Path(args.resume) / checkpoint.FILE}: the SSP {ssp_path} has changed since the "
                          "checkpoint was written; a resumed run would mix two systems (start a new run)")
     return Plan(args, resume, ssp_path, structure, step, stop, n_steps, every, ckpt_steps, conditions,
-                summary_keys, fingerprint)
+                summary_keys, fingerprint, order)
+
+
+class Outcome(enum.Enum):
+    """How a run ended: what :func:`exit_code`, the one place of the exit statuses, maps."""
+    COMPLETED = "completed"          # stop time or a goal condition reached (0)
+    FAILURE_CONDITION = "failure"    # a --fail-if / kind="failure" condition held (3)
+    FMU_ERROR = "fmu error"          # an FMU returned an error or a non-finite output (1)
+    WRITE_ERROR = "write error"      # results, summary or fmu.log could not be written (1)
+    INPUT_ERROR = "input error"      # options, SSP, conditions, checkpoint (2)
+    INTERRUPTED = "interrupted"      # Ctrl-C or SIGTERM (128 + the signal)
+
+
+def exit_code(outcome: Outcome, signal_number: int | None = None) -> int:
+    """The exit status of run.py for ``outcome`` (the table of docs/errors.md)."""
+    if outcome is Outcome.INTERRUPTED:
+        return 128 + (signal_number or int(signal.SIGINT))  # 130 Ctrl-C, 143 SIGTERM (shell convention)
+    return {Outcome.COMPLETED: 0, Outcome.FAILURE_CONDITION: 3, Outcome.FMU_ERROR: 1,
+            Outcome.WRITE_ERROR: 1, Outcome.INPUT_ERROR: 2}[outcome]
 
 
 def _main(argv=None) -> int:
     args = parse_args(argv)
     try:
-        plan = prepare(args)
+        plan = prepare(args)                  # phases load and prepare: every check of the input
     except InputError as exc:
-        return _fail(str(exc))
-    args, resume, ssp_path, structure = plan.args, plan.resume, plan.ssp_path, plan.structure
-    step, stop, n_steps, every, ckpt_steps = plan.step, plan.stop, plan.n_steps, plan.every, plan.ckpt_steps
-    conditions, summary_keys, fingerprint = plan.conditions, plan.summary_keys, plan.fingerprint
+        _fail(str(exc))
+        return exit_code(Outcome.INPUT_ERROR)
+    session = RunSession(plan)
+    session.start()
+    session.initialise()
+    session.loop()
+    session.finish()
+    session.report()
+    return exit_code(session.outcome, session.signal)
 
-    out_dir = Path(args.output_dir or Path("results") / structure.name)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    if resume is None:
-        checkpoint.remove(out_dir)            # a new run: an old checkpoint here is no longer valid
-    watch = sorted({n for c, _, _ in conditions for n in c.names} | set(summary_keys.values()))
-    master = Master(structure, step_size=step, start_time=structure.start_time, algorithm=args.algorithm,
-                    watch=watch)
-    summary = {"ssp": str(args.ssp), "system": structure.name, "algorithm": args.algorithm,
-               "step_s": step, "stop_time_s": stop, "stop_reason": None}
-    stored_args = dict(vars(args), resume=None)
-    recorder = None
-    t_wall0 = _time.perf_counter()
-    wall_before = 0.0                         # wall time of the run before the checkpoint resumed from
-    exit_code = 0
-    interrupt_signal = None                   # the signal that stopped the stepping loop, if one did
-    keep_checkpoint = False
-    loop_state = {"warnings": []}
-    resumed_at = []
 
-    def save(k_done: int, warnings: list) -> None:
-        """Write the checkpoint after the completed macro step ``k_done``."""
-        position = recorder.sync()
-        checkpoint.write(out_dir, {
-            "args": stored_args, "ssp_path": str(Path(ssp_path).resolve()), "ssp_sha256": fingerprint,
-            "master": master.get_state(), "loop": {"warnings": warnings, "resumed_at_s": resumed_at},
-            "recorder": position, "messages": master.messages[-10000:],
-            "wall_time_s": wall_before + _time.perf_counter() - t_wall0})
+class RunSession:
+    """One run of a checked :class:`Plan`, in phases: :meth:`start` (results folder, master),
+    :meth:`initialise` (FMUs initialised, or restored from the checkpoint; first row),
+    :meth:`loop` (the stepping loop), :meth:`finish` (results closed, summary, FMUs terminated,
+    checkpoint kept or removed, summary.json and fmu.log written), :meth:`report` (plots,
+    report.html, the closing line).  An error ends the phase it happens in and the later ones
+    up to :meth:`finish` do nothing; :attr:`outcome` (and :attr:`signal`) say how the run ended."""
 
-    try:
-        master.initialize(stop_time=stop)
-        summary["physics_core"] = physics_cores(master)
-        if (ckpt_steps or resume) and master.state_unsupported():
-            raise CheckpointError(f"--checkpoint-every: the FMU(s) of {', '.join(master.state_unsupported())} "
-                                  "cannot serialise their state (canGetAndSetFMUstate/canSerializeFMUstate); "
-                                  "run without checkpoints")
-        if resume is not None:
-            try:
-                master.set_state(resume["master"])
-            except (ValueError, KeyError, TypeError) as exc:
-                raise CheckpointError(f"{Path(args.resume) / checkpoint.FILE}: does not fit this system: "
-                                      f"{exc!s}") from None
-            master.messages[:] = list(resume["messages"])
-            recorder = CsvRecorder.resume(out_dir / "results.csv", master.record, resume["recorder"])
-            loop_state = resume["loop"]
-            resumed_at = list(loop_state.get("resumed_at_s", [])) + [master.time]
-            wall_before = float(resume["wall_time_s"])
-        else:
-            recorder = CsvRecorder(out_dir / "results.csv", master.record)
-            recorder.write(master.time, master.values())
-        result = _loop(master, recorder, conditions, n_steps, every, stop, args.quiet,
-                       checkpoint_steps=ckpt_steps, save=save if ckpt_steps else None,
-                       warnings=loop_state.get("warnings", []))
-        keep_checkpoint = bool(ckpt_steps) and result.pop("interrupted", False)
-        interrupt_signal = result.pop("signal", None)
-        summary.update(result)
-    except (FMUError, NonFiniteOutput) as exc:
-        summary["stop_reason"] = f"error: {one_line(str(exc))}"
-        summary["failure"] = _failure(exc)
-        _fail(exc)
-        exit_code = 1
-    except KeyboardInterrupt:
-        summary["stop_reason"] = "interrupted by the user"
-        summary["stop_kind"] = "interrupted"
-        interrupt_signal = int(signal.SIGINT)
-        keep_checkpoint = True                # (the last checkpoint, if any, is still valid)
-    except (CheckpointError, RecorderError) as exc:
-        summary["stop_reason"] = f"error: {one_line(str(exc))}"
-        _fail(exc)
-        exit_code = 2
-        keep_checkpoint = resume is not None  # a resume that cannot start leaves the checkpoint alone
-    except ValueError as exc:
-        summary["stop_reason"] = f"error: {one_line(str(exc))}"
-        _fail(exc)
-        exit_code = 2
-        keep_checkpoint = resume is not None
-    except OSError as exc:                   # disk full, folder removed: the checkpoint stays usable
-        summary["stop_reason"] = f"error: cannot write the results: {exc}"
-        print(f"error: cannot write the results in {out_dir}: {exc}", file=sys.stderr)
-        exit_code = 1
-        keep_checkpoint = True
-    finally:
+    def __init__(self, plan: Plan):
+        self.plan, self.args = plan, plan.args
+        self.outcome = None                   # set by the first phase that decides it
+        self.signal = None                    # the signal that stopped the run, if one did
+        self.write_failed = False
+        self.keep_checkpoint = False
+        self.recorder = None
+        self.resumed_at = []
+        self.loop_state = {"warnings": []}
+        self.wall_before = 0.0                # wall time of the run before the checkpoint resumed from
+
+    # --- phases --------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        plan, args = self.plan, self.args
+        self.out_dir = Path(args.output_dir or Path("results") / plan.structure.name)
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        if plan.resume is None:
+            checkpoint.remove(self.out_dir)   # a new run: an old checkpoint here is no longer valid
+        watch = sorted({n for c, _, _ in plan.conditions for n in c.names} | set(plan.summary_keys.values()))
+        self.master = Master(plan.structure, step_size=plan.step, start_time=plan.structure.start_time,
+                             algorithm=args.algorithm, watch=watch, order=list(plan.order))
+        self.summary = {"ssp": str(args.ssp), "system": plan.structure.name, "algorithm": args.algorithm,
+                        "step_s": plan.step, "stop_time_s": plan.stop, "stop_reason": None}
+        self.stored_args = dict(vars(args), resume=None)
+        self.t_wall0 = _time.perf_counter()
+
+    def initialise(self) -> None:
+        with self._errors():
+            plan, master = self.plan, self.master
+            master.initialize(stop_time=plan.stop)
+            self.summary["physics_core"] = physics_cores(master)
+            if master.order_warning:
+                print(f"warning: {one_line(master.order_warning)}", file=sys.stderr)
+                self.summary["order_warning"] = master.order_warning
+            if (plan.ckpt_steps or plan.resume) and master.state_unsupported():
+                raise CheckpointError(f"--checkpoint-every: the FMU(s) of {', '.join(master.state_unsupported())} "
+                                      "cannot serialise their state (canGetAndSetFMUstate/canSerializeFMUstate); "
+                                      "run without checkpoints")
+            resume = plan.resume
+            if resume is not None:
+                try:
+                    master.set_state(resume["master"])
+                except (ValueError, KeyError, TypeError) as exc:
+                    raise CheckpointError(f"{Path(self.args.resume) / checkpoint.FILE}: does not fit this system: "
+                                          f"{exc!s}") from None
+                master.messages[:] = list(resume["messages"])
+                self.recorder = CsvRecorder.resume(self.out_dir / "results.csv", master.record, resume["recorder"])
+                self.loop_state = resume["loop"]
+                self.resumed_at = list(self.loop_state.get("resumed_at_s", [])) + [master.time]
+                self.wall_before = float(resume["wall_time_s"])
+            else:
+                self.recorder = CsvRecorder(self.out_dir / "results.csv", master.record)
+                self.recorder.write(master.time, master.values())
+
+    def loop(self) -> None:
+        if self.outcome is not None:
+            return
+        with self._errors():
+            plan = self.plan
+            result = _loop(self.master, self.recorder, plan.conditions, plan.n_steps, plan.every, plan.stop,
+                           self.args.quiet, checkpoint_steps=plan.ckpt_steps,
+                           save=self._save if plan.ckpt_steps else None,
+                           warnings=self.loop_state.get("warnings", []))
+            self.keep_checkpoint = bool(plan.ckpt_steps) and result.pop("interrupted", False)
+            self.signal = result.pop("signal", None)
+            self.summary.update(result)
+            if self.signal is not None:
+                self.outcome = Outcome.INTERRUPTED
+            elif result.get("stop_kind") == "failure":
+                self.outcome = Outcome.FAILURE_CONDITION
+            else:
+                self.outcome = Outcome.COMPLETED
+
+    def finish(self) -> None:
+        plan, master, summary, out_dir = self.plan, self.master, self.summary, self.out_dir
         try:
-            if recorder is not None:
-                recorder.close()
+            if self.recorder is not None:
+                self.recorder.close()
         except OSError as exc:
             print(f"error: cannot write {out_dir / 'results.csv'}: {exc}", file=sys.stderr)
-            exit_code = exit_code or 1
-    wall = wall_before + _time.perf_counter() - t_wall0
-    sim = master.time - structure.start_time
-    summary.update({"sim_time_s": sim, "steps": master.steps, "wall_time_s": wall,
-                    "real_time_factor": sim / wall if wall > 0 else None,
-                    "us_per_step": 1e6 * wall / master.steps if master.steps else None})
-    if resumed_at:
-        summary["resumed_at_s"] = resumed_at
-    if master.slaves:
-        for key, var in summary_keys.items():
+            self.write_failed = True
+        wall = self.wall_before + _time.perf_counter() - self.t_wall0
+        sim = master.time - plan.structure.start_time
+        summary.update({"sim_time_s": sim, "steps": master.steps, "wall_time_s": wall,
+                        "real_time_factor": sim / wall if wall > 0 else None,
+                        "us_per_step": 1e6 * wall / master.steps if master.steps else None})
+        if self.resumed_at:
+            summary["resumed_at_s"] = self.resumed_at
+        if master.slaves:
+            for key, var in plan.summary_keys.items():
+                try:
+                    summary[key] = _finite_or_none(master.value(var))
+                except Exception:
+                    summary[key] = None
+        for problem in master.terminate():     # also in fmu.log
+            print(f"warning: {one_line(problem)}", file=sys.stderr)
+        if plan.ckpt_steps or plan.resume:
+            if self.keep_checkpoint and (out_dir / checkpoint.FILE).is_file():
+                summary["checkpoint"] = str(out_dir / checkpoint.FILE)
+            elif not self.keep_checkpoint:
+                checkpoint.remove(out_dir)
+        try:
+            if master.messages:
+                (out_dir / "fmu.log").write_text("\n".join(master.messages) + "\n", encoding="utf-8")
+            (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n",
+                                                  encoding="utf-8")
+        except OSError as exc:
+            print(f"error: cannot write {out_dir / 'summary.json'}: {exc}", file=sys.stderr)
+            self.write_failed = True
+        if self.write_failed and self.outcome in (Outcome.COMPLETED, Outcome.FAILURE_CONDITION,
+                                                  Outcome.INTERRUPTED):
+            self.outcome = Outcome.WRITE_ERROR
+
+    def report(self) -> None:
+        args, master, summary, out_dir = self.args, self.master, self.summary, self.out_dir
+        if not args.no_plots and self.recorder is not None and self.recorder.rows > 1:
             try:
-                summary[key] = _finite_or_none(master.value(var))
-            except Exception:
-                summary[key] = None
-    for problem in master.terminate():     # also in fmu.log
-        print(f"warning: {one_line(problem)}", file=sys.stderr)
-    if ckpt_steps or resume:
-        if keep_checkpoint and (out_dir / checkpoint.FILE).is_file():
-            summary["checkpoint"] = str(out_dir / checkpoint.FILE)
-        elif not keep_checkpoint:
-            checkpoint.remove(out_dir)
-    try:
-        if master.messages:
-            (out_dir / "fmu.log").write_text("\n".join(master.messages) + "\n", encoding="utf-8")
-        (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n",
-                                              encoding="utf-8")
-    except OSError as exc:
-        print(f"error: cannot write {out_dir / 'summary.json'}: {exc}", file=sys.stderr)
-        exit_code = exit_code or 1
-    if not args.no_plots and recorder is not None and recorder.rows > 1:
+                from orchestrator.plots import plot_results
+                plot_results(out_dir / "results.csv", out_dir)
+            except Exception as exc:  # plots never lose a run
+                print(f"warning: plots failed: {exc}", file=sys.stderr)
+        if not args.no_report:
+            try:
+                from orchestrator.report_html import write_run_report
+                write_run_report(out_dir, summary, self.plan.structure,
+                                 [(c.text, r, k) for c, r, k in self.plan.conditions],
+                                 master.messages, js_file=args.report_js)
+            except Exception as exc:  # the report never loses a run
+                print(f"warning: report.html failed: {exc}", file=sys.stderr)
+        print(f"{summary['stop_reason']}; {master.steps} steps, {summary['sim_time_s']:g} s simulated in "
+              f"{summary['wall_time_s']:.1f} s -> {out_dir}")
+        if summary.get("checkpoint"):
+            print(f"continue with: python orchestrator/run.py --resume {out_dir}")
+
+    # --- helpers -------------------------------------------------------------------------------
+
+    def _save(self, k_done: int, warnings: list) -> None:
+        """Write the checkpoint after the completed macro step ``k_done``."""
+        position = self.recorder.sync()
+        checkpoint.write(self.out_dir, {
+            "args": self.stored_args, "ssp_path": str(Path(self.plan.ssp_path).resolve()),
+            "ssp_sha256": self.plan.fingerprint, "master": self.master.get_state(),
+            "loop": {"warnings": warnings, "resumed_at_s": self.resumed_at},
+            "recorder": position, "messages": self.master.messages[-10000:],
+            "wall_time_s": self.wall_before + _time.perf_counter() - self.t_wall0})
+
+    @contextlib.contextmanager
+    def _errors(self):
+        """The errors a phase ends with: recorded in the summary and mapped to an :class:`Outcome`."""
+        summary = self.summary
         try:
-            from orchestrator.plots import plot_results
-            plot_results(out_dir / "results.csv", out_dir)
-        except Exception as exc:  # plots never lose a run
-            print(f"warning: plots failed: {exc}", file=sys.stderr)
-    if not args.no_report:
-        try:
-            from orchestrator.report_html import write_run_report
-            write_run_report(out_dir, summary, structure, [(c.text, r, k) for c, r, k in conditions],
-                             master.messages, js_file=args.report_js)
-        except Exception as exc:  # the report never loses a run
-            print(f"warning: report.html failed: {exc}", file=sys.stderr)
-    print(f"{summary['stop_reason']}; {master.steps} steps, {sim:g} s simulated in {wall:.1f} s -> {out_dir}")
-    if summary.get("checkpoint"):
-        print(f"continue with: python orchestrator/run.py --resume {out_dir}")
-    if exit_code == 0 and summary.get("stop_kind") == "failure":
-        exit_code = 3
-    if exit_code == 0 and interrupt_signal is not None:
-        exit_code = 128 + interrupt_signal        # 130 for Ctrl-C, 143 for SIGTERM (shell convention)
-    return exit_code
+            yield
+        except (FMUError, NonFiniteOutput) as exc:
+            summary["stop_reason"] = f"error: {one_line(str(exc))}"
+            summary["failure"] = _failure(exc)
+            _fail(exc)
+            self.outcome = Outcome.FMU_ERROR
+        except KeyboardInterrupt:
+            summary["stop_reason"] = "interrupted by the user"
+            summary["stop_kind"] = "interrupted"
+            self.outcome, self.signal = Outcome.INTERRUPTED, int(signal.SIGINT)
+            self.keep_checkpoint = True           # (the last checkpoint, if any, is still valid)
+        except (CheckpointError, RecorderError, ValueError) as exc:
+            summary["stop_reason"] = f"error: {one_line(str(exc))}"
+            _fail(exc)
+            self.outcome = Outcome.INPUT_ERROR
+            self.keep_checkpoint = self.plan.resume is not None  # a resume that cannot start leaves it alone
+        except OSError as exc:                   # disk full, folder removed: the checkpoint stays usable
+            summary["stop_reason"] = f"error: cannot write the results: {exc}"
+            print(f"error: cannot write the results in {self.out_dir}: {exc}", file=sys.stderr)
+            self.outcome = Outcome.WRITE_ERROR
+            self.keep_checkpoint = True
 
 
 def physics_cores(master) -> dict:

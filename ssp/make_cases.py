@@ -244,6 +244,8 @@ def ssd(name: str, case: dict) -> str:
     L.append('      <ssc:Annotation type="org.eddybrake.run">')
     L.append("        <eb:Run>")
     L.append(f'          <eb:Output interval="{case["output_interval_s"]!r}"/>')
+    # the Gauss-Seidel order of the cycle controller -> bodies -> controller, named (docs/master.md)
+    L.append(f'          <eb:StepOrder components="{",".join(FMU_FILES)}"/>')
     if case.get("goal"):
         expr, reason = case["goal"]
         L.append(f'          <eb:StopCondition kind="goal" expr="{escape(expr)}" reason="{escape(reason)}"/>')

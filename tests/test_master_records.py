@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import logging
 import math
+from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -59,3 +61,47 @@ def test_a_failure_at_terminate_is_logged(fmus, tmp_path, caplog):  # noqa: F811
     assert f"[{name}] error: {problems[0]}" in m.messages
     assert problems[0] in caplog.text
     assert m.slaves == {}
+
+
+ARIANE4 = Path(__file__).resolve().parent.parent / "ssp" / "ariane4.ssp"
+
+
+@pytest.mark.skipif(not ARIANE4.is_file(), reason="ssp/ariane4.ssp not built (make ssp)")
+def test_a_cycle_ordered_by_default_warns_and_a_given_order_does_not():
+    structure = load(ARIANE4)
+    m = Master(structure, step_size=structure.step_size)
+    given = Master(structure, step_size=structure.step_size, order=["controller", "target", "chaser"])
+    jacobi = Master(structure, step_size=structure.step_size, algorithm="jacobi")
+    try:
+        for x in (m, given, jacobi):
+            x.instantiate()
+            assert x.order == ["controller", "target", "chaser"]   # the SSD's element order breaks the cycle
+        assert "cycle" in m.order_warning and "--order" in m.order_warning
+        assert given.order_warning is None and jacobi.order_warning is None
+    finally:
+        for x in (m, given, jacobi):
+            x.terminate()
+    with pytest.raises(ValueError, match="each component once"):
+        Master(structure, step_size=structure.step_size, order=["target", "chaser"]).instantiate()
+
+
+def test_step_order_annotation_and_option(tmp_path):
+    from lxml import etree
+    from orchestrator import run
+    xml = f'<a xmlns:eb="{run.EB_NS}"><eb:Run><eb:StepOrder components="b, a"/></eb:Run></a>'
+    structure = SimpleNamespace(annotations={run.RUN_ANNOTATION: etree.fromstring(xml)}, ssd_path="x.ssd")
+    assert run.step_order_annotation(structure) == ["b", "a"]
+    assert run.step_order_annotation(SimpleNamespace(annotations={}, ssd_path="x.ssd")) == []
+    if ARIANE4.is_file():
+        plan = run.prepare(run.parse_args([str(ARIANE4), "--order", "target,chaser,controller"]))
+        assert plan.order == ["target", "chaser", "controller"]
+        with pytest.raises(run.InputError, match="--order target,target,chaser: must name each component once"):
+            run.prepare(run.parse_args([str(ARIANE4), "--order", "target,target,chaser"]))
+
+
+def test_one_place_maps_outcomes_to_exit_codes():
+    from orchestrator.run import Outcome, exit_code
+    assert {o: exit_code(o) for o in Outcome if o is not Outcome.INTERRUPTED} == {
+        Outcome.COMPLETED: 0, Outcome.FAILURE_CONDITION: 3, Outcome.FMU_ERROR: 1,
+        Outcome.WRITE_ERROR: 1, Outcome.INPUT_ERROR: 2}
+    assert exit_code(Outcome.INTERRUPTED, 2) == 130 and exit_code(Outcome.INTERRUPTED, 15) == 143
