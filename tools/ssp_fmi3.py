@@ -57,14 +57,7 @@ def convert_ssd(root: etree._Element, case: str) -> etree._Element:
         if connectors is None:
             continue
         done = set()
-        for c in list(connectors):
-            if not isinstance(c.tag, str):
-                continue
-            _retype(c, SSC)
-            vec = _vector_of(c.get("name"))
-            if vec is None:
-                continue
-            base, index = vec
+        for c, base, index in _retyped_vectors(connectors, SSC):
             if base in done:
                 connectors.remove(c)
                 continue
@@ -101,20 +94,25 @@ def convert_ssd(root: etree._Element, case: str) -> etree._Element:
     return root
 
 
+def _retyped_vectors(parent: etree._Element, namespace: str):
+    """Retype every child element of ``parent`` into ``namespace`` (:func:`_retype`) and yield
+    ``(child, base, index)`` for those that are a component of a vector (``base.x`` ...)."""
+    for child in list(parent):
+        if not isinstance(child.tag, str):
+            continue
+        _retype(child, namespace)
+        vec = _vector_of(child.get("name"))
+        if vec is not None:
+            yield (child, *vec)
+
+
 def convert_ssv(root: etree._Element, case: str) -> etree._Element:
     root = copy.deepcopy(root)
     root.set("version", "2.0")
     root.set("name", case)
     params = root.find("ssv:Parameters", NS)
     vectors = {}
-    for p in list(params):
-        if not isinstance(p.tag, str):
-            continue
-        _retype(p, SSV)
-        vec = _vector_of(p.get("name"))
-        if vec is None:
-            continue
-        base, index = vec
+    for p, base, index in _retyped_vectors(params, SSV):
         value = p.find("ssv:Float64", NS)
         if base not in vectors:
             vectors[base] = (p, value, [None] * len(COMPONENTS))
