@@ -208,13 +208,19 @@ def plot_spin_period(d, fit, path):
     td = (t - t[0]) / DAY_S
     ax.plot(t / DAY_S, fit["T0_s"] + fit["Tdot_ms_per_day"] * 1e-3 * td, "k--",
             label=f"linear fit: {fit['Tdot_ms_per_day']:.1f} ms/day")
-    for rate, lab, st in ((OBSERVED["kucharski_2014_ms_day"], "Kucharski 2014: 36.7 ms/day", ":"),
-                          (OBSERVED["sommer_2017_ms_day"], "Sommer 2017: 75.0 ms/day", "-."),
-                          (TDOT_PAPER_MS_DAY[0], "seed 001 eq 63, axis 1: 59.6 ms/day", (0, (5, 2, 1, 2)))):
-        ax.plot(t / DAY_S, fit["T0_s"] + rate * 1e-3 * td, ls=st, lw=1.2, label=lab)
-    ax.set_xlabel("days from 2013-09-25")
-    ax.set_ylabel("spin period [s]")
-    ax.set_title("Envisat: gravity gradient + IGRF eddy currents (seed 001 sec. 4.4)")
+    for rate, lab, st in ((OBSERVED["kucharski_2014_ms_day"], "Kucharski 2014", ":"),
+                          (OBSERVED["sommer_2017_ms_day"], "Sommer 2017", "-."),
+                          (TDOT_PAPER_MS_DAY[0], "seed 001 eq 63, axis 1", (0, (5, 2, 1, 2)))):
+        ax.plot(t / DAY_S, fit["T0_s"] + rate * 1e-3 * td, ls=st, lw=1.2, label=f"{lab}: {rate:.1f} ms/day")
+    _finish(plt, fig, ax, path, "days from 2013-09-25", "spin period [s]",
+            "Envisat: gravity gradient + IGRF eddy currents (seed 001 sec. 4.4)")
+
+
+def _finish(plt, fig, ax, path, xlabel, ylabel, title):
+    """Axis labels, title, grid and legend of a time plot; saved to ``path`` and closed."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -228,14 +234,7 @@ def plot_body_rates(d, path):
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for c in "xyz":
         ax.plot(t, np.degrees(d[f"target.omega_TN_T.{c}"]), lw=0.5, label=f"ω_{c} (body)")
-    ax.set_xlabel("days")
-    ax.set_ylabel("ω_TN in body axes [deg/s]")
-    ax.set_title("Body rates (cf. seed 001 Fig. 16)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _finish(plt, fig, ax, path, "days", "ω_TN in body axes [deg/s]", "Body rates (cf. seed 001 Fig. 16)")
 
 
 def plot_ugg_map(d, inertia, path, title):
@@ -353,7 +352,9 @@ def main(argv=None) -> int:
     for k in ("fit_first_5_days", "fit_last_5_days"):
         if k in res:
             print(f"  {k}: {res[k]['Tdot_ms_per_day']:.2f} ms/day")
-    print(f"observed: Kucharski 36.7 ms/day, Sommer 75.0 +- 0.9 ms/day; period 134.7 s on 2013-09-25")
+    o = OBSERVED
+    print(f"observed: Kucharski {o['kucharski_2014_ms_day']:.1f} ms/day, Sommer {o['sommer_2017_ms_day']:.1f} "
+          f"+- {o['sommer_2017_sigma_ms_day']:.1f} ms/day; period {o['spin_period_2013_09_25_s']:.1f} s on 2013-09-25")
     if not args.no_plots:
         plot_spin_period(d, f, out / "spin_period.png")
         plot_body_rates(d, out / "body_rates.png")
