@@ -321,6 +321,12 @@ class Slave3:
     def step_of_log(self) -> int:
         return self._step_counter() if self._step_counter is not None else 0
 
+    def note_log(self, status: int, text: str) -> None:
+        """As ``master._Slave.note_log``."""
+        self.log_messages.append(text)
+        if status >= 1:
+            self.last_problem = (self.step_of_log(), text)
+
 
 class _Fmi2Names:
     """The FMI 2.0-named calls the master makes on ``slave.fmu`` during set-up, value reads and

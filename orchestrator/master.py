@@ -288,6 +288,13 @@ class _Slave:
     def step_of_log(self) -> int:
         return self._step_counter() if self._step_counter is not None else 0
 
+    def note_log(self, status: int, text: str) -> None:
+        """A message the FMU logged: kept, and as the explanation of a failure in this macro step
+        (:meth:`detail`) when its status is warning or worse."""
+        self.log_messages.append(text)
+        if status >= 1:
+            self.last_problem = (self.step_of_log(), text)
+
 
 @dataclass
 class Route:
@@ -332,10 +339,7 @@ class Master:
 
     def _on_log(self, slave_name: str, status: int, text: str) -> None:
         line = f"[{slave_name}] {STATUS[status] if 0 <= status < 6 else status}: {text}"
-        sl = self.slaves[slave_name]
-        sl.log_messages.append(text)
-        if status >= 1:
-            sl.last_problem = (self.steps, text)
+        self.slaves[slave_name].note_log(status, text)
         self.messages.append(line)
 
     def instantiate(self) -> None:
