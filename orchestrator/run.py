@@ -7,7 +7,12 @@ from ``--until``/``--fail-if`` and from the case's own annotation (``org.eddybra
 SSD's DefaultExperiment, see docs/ssp.md); the first that holds ends the run and names the reason.
 Warning conditions (``--warn-if``, ``kind="warning"``) are reported the first time they hold and
 the run goes on.  ``--checkpoint-every S`` saves ``DIR/checkpoint.json`` (orchestrator/checkpoint.py)
-and ``--resume DIR`` continues a killed or interrupted run from it, bit for bit.
+and ``--resume DIR`` continues a killed or interrupted run from it, bit for bit.  ``--order a,b,c``
+(or the SSD's ``eb:StepOrder``) names the Gauss-Seidel step order (docs/master.md).
+
+A run goes through phases: load and prepare (:func:`prepare`: every check of the input, nothing
+written), then :class:`RunSession` start, initialise, loop, finish and report; how it ended is an
+:class:`Outcome`, which :func:`exit_code` alone turns into the exit status.
 """
 from __future__ import annotations
 
