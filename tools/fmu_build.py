@@ -16,7 +16,9 @@ Steps of :func:`build_fmu` (details in docs/fmu_build.md):
    sources) are shipped in ``resources/eddybrake/`` for this interpreter and platform; the C
    sources (``csrc/``) and modules built for other interpreters are not (an importing machine
    cannot rebuild them without a compiler and this Python's headers: where the shipped module
-   does not load it runs the pure-Python reference, src/eddybrake/compiled.py).
+   does not load it runs the pure-Python reference, src/eddybrake/compiled.py).  Offline tools
+   (``eddybrake/tensor_fem.py``, numpy/scipy; ``data/_make_igrf14.py``) and, in an FMI 2.0 FMU,
+   ``fmu_common/fmi3.py`` are left out: an FMU ships only what it runs (OFFLINE_RESOURCES).
 3. The linux64 binary is replaced by the status shim (tools/fmi2_shim/fmi2_status_shim.c,
    compiled with ``cc`` and cached in build/fmi2_shim/), which loads the untouched pythonfmu
    binary shipped next to it as ``pythonfmu-export.so``; ``documentation/index.html`` lists
@@ -46,6 +48,14 @@ SHIM_CACHE = REPO / "build" / "fmi2_shim"
 DEFAULT_PACKAGES = (SRC / "eddybrake", SRC / "fmu_common")
 INNER_BINARY_NAME = "pythonfmu-export.so"   # must match SHIM_INNER_NAME in the C source
 SHIM_MARKER = "fmi2_status_shim.txt"        # must match fmu_common.slave.SHIM_MARKER
+#: The project's FMI 2.0 FMU scripts by short name (make fmus, the tests' and benches' builds);
+#: the FMI 3.0 twins are PROJECT_SCRIPTS3 (``<script>_fmi3.py`` beside each).
+PROJECT_SCRIPTS = {
+    "target": SRC / "target_fmu" / "target_body.py",
+    "chaser": SRC / "chaser_fmu" / "chaser_body.py",
+    "controller": SRC / "controller_fmu" / "pd_controller.py",
+}
+PROJECT_SCRIPTS3 = {name: script.with_name(script.stem + "_fmi3.py") for name, script in PROJECT_SCRIPTS.items()}
 
 try:
     from tools import build_ccore
@@ -122,6 +132,22 @@ def _is_compiled_module(name: str) -> bool:
     rest = name[len(CCORE_RESOURCES):]
     return rest.startswith("csrc/") or ("/" not in rest and rest.startswith("_c")
                                         and rest.endswith((".so", ".pyd", ".dylib")))
+
+
+#: Files of the project packages that no FMU runs: offline tools and generators (numpy/scipy or a
+#: source file the FMU does not have).  They are left out of ``resources/`` so that every module an
+#: FMU ships imports under its runtime with only the standard library (tests/test_fmu_resources.py).
+OFFLINE_RESOURCES = frozenset({
+    "resources/eddybrake/tensor_fem.py",          # offline FEM of the coil tensor (numpy, scipy)
+    "resources/eddybrake/data/_make_igrf14.py",   # writes data/igrf14.py from IGRF14.shc
+})
+#: FMI 3.0 support an FMI 2.0 FMU does not run (it needs pythonfmu3, shipped only in FMI 3.0 FMUs).
+FMI3_ONLY_RESOURCES = frozenset({"resources/fmu_common/fmi3.py"})
+
+
+def _offline(name: str, fmi3: bool = False) -> bool:
+    """True for an archive member that the FMU does not run (see OFFLINE_RESOURCES)."""
+    return name in OFFLINE_RESOURCES or (not fmi3 and name in FMI3_ONLY_RESOURCES)
 
 
 def compiled_modules(package: Path = SRC / "eddybrake") -> list[Path]:
@@ -222,21 +248,14 @@ def postprocess_model_description(xml: bytes, default_experiment: Optional[dict]
                 units.append(unit)
     if problems:
         raise FmuBuildError("modelDescription.xml: " + "; ".join(problems))
-    try:
-        unit_element = unit_definitions(units)
-    except ValueError as exc:
-        raise FmuBuildError(str(exc)) from None
+    unit_element = _unit_definitions(units)
 
-    for old in root.findall("UnitDefinitions"):
-        root.remove(old)
     if root.find("DefaultExperiment") is None:
         if not default_experiment:
             raise FmuBuildError("no DefaultExperiment: set default_experiment on the slave class "
                                 "(pythonfmu.default_experiment.DefaultExperiment) or pass one")
         ET.SubElement(root, "DefaultExperiment", {k: repr(float(v)) for k, v in
                                                   default_experiment.items() if v is not None})
-    if units:
-        root.append(unit_element)
 
     structure = root.find("ModelStructure")
     if structure is not None:
@@ -262,14 +281,33 @@ def postprocess_model_description(xml: bytes, default_experiment: Optional[dict]
         for index in initial_unknowns:
             ET.SubElement(node, "Unknown", {"index": str(index)})
 
-    children = sorted(list(root), key=lambda e: _ROOT_ORDER.index(e.tag)
-                      if e.tag in _ROOT_ORDER else len(_ROOT_ORDER))
+    if root.get("generationDateAndTime") is not None:
+        root.set("generationDateAndTime", fmi2_date_and_time(root.get("generationDateAndTime")))
+    return _finish_model_description(root, unit_element if units else None, _ROOT_ORDER, "PythonFMU")
+
+
+def _unit_definitions(units: Sequence[str]) -> ET.Element:
+    """``UnitDefinitions`` of ``units`` (tools/fmu_units.py); an unknown unit is a FmuBuildError."""
+    try:
+        return unit_definitions(units)
+    except ValueError as exc:
+        raise FmuBuildError(str(exc)) from None
+
+
+def _finish_model_description(root: ET.Element, unit_element: Optional[ET.Element],
+                              order: Sequence[str], default_tool: str) -> bytes:
+    """The last steps of both post-processings: ``unit_element`` replaces the UnitDefinitions,
+    the children of the root in the standard's ``order``, our name in ``generationTool``,
+    indented UTF-8 with a final newline."""
+    for old in root.findall("UnitDefinitions"):
+        root.remove(old)
+    if unit_element is not None:
+        root.append(unit_element)
+    children = sorted(list(root), key=lambda e: order.index(e.tag) if e.tag in order else len(order))
     for child in list(root):
         root.remove(child)
     root.extend(children)
-    if root.get("generationDateAndTime") is not None:
-        root.set("generationDateAndTime", fmi2_date_and_time(root.get("generationDateAndTime")))
-    tool = root.get("generationTool", "PythonFMU")
+    tool = root.get("generationTool", default_tool)
     if "fmu_build" not in tool:
         root.set("generationTool", f"{tool} + eddybrake tools/fmu_build.py")
     ET.indent(root, space="  ")
@@ -346,19 +384,24 @@ def _installed_pythonfmu_in_use() -> bool:
 
 def _build_in_child(script, out_dir, packages, extra_files, default_experiment, shim, validate) -> Path:
     """:func:`build_fmu` in a fresh Python process (same arguments); its errors as FmuBuildError."""
-    import json
     args = {"script": str(script), "out_dir": str(out_dir), "packages": [str(p) for p in packages],
             "extra_files": [str(p) for p in extra_files], "default_experiment": default_experiment,
             "shim": shim, "validate": validate}
+    return _run_in_child("build_fmu", args, f"building {script} in a child process failed")
+
+
+def _run_in_child(function: str, args: dict, failure: str) -> Path:
+    """``tools.fmu_build.<function>(**args)`` in a fresh Python process; the FMU path it prints,
+    or a FmuBuildError with the child's message (``failure (exit N)`` when it has none)."""
+    import json
     code = ("import json, sys; sys.path[:0] = [sys.argv[2], sys.argv[3]]\n"
-            "from tools.fmu_build import build_fmu, FmuBuildError\n"
-            "try:\n    print(build_fmu(**json.loads(sys.argv[1])))\n"
+            f"from tools.fmu_build import {function}, FmuBuildError\n"
+            f"try:\n    print({function}(**json.loads(sys.argv[1])))\n"
             "except FmuBuildError as exc:\n    print(exc, file=sys.stderr); sys.exit(3)\n")
     done = subprocess.run([sys.executable, "-c", code, json.dumps(args), str(REPO), str(SRC)],
                           capture_output=True, text=True, cwd=str(REPO))
     if done.returncode != 0:
-        raise FmuBuildError(done.stderr.strip() or f"building {script} in a child process failed "
-                            f"(exit {done.returncode})")
+        raise FmuBuildError(done.stderr.strip() or f"{failure} (exit {done.returncode})")
     return Path(done.stdout.strip().splitlines()[-1])
 
 
@@ -438,13 +481,16 @@ def build_fmu(script: Path | str, out_dir: Path | str = REPO / "fmus",
         sys.modules.pop(module_name, None)   # a later FMU load must import the FMU's copy
         if stale is not None:
             sys.modules[module_name] = stale
+    return _validated(target) if validate else target
 
-    if validate:
-        from fmpy.validation import validate_fmu
-        problems = validate_fmu(str(target))
-        if problems:
-            raise FmuBuildError(f"fmpy validate found {len(problems)} problem(s) in {target}:\n  "
-                                + "\n  ".join(problems))
+
+def _validated(target: Path) -> Path:
+    """``target`` if ``fmpy validate`` finds no problem in it, else a FmuBuildError listing them."""
+    from fmpy.validation import validate_fmu
+    problems = validate_fmu(str(target))
+    if problems:
+        raise FmuBuildError(f"fmpy validate found {len(problems)} problem(s) in {target}:\n  "
+                            + "\n  ".join(problems))
     return target
 
 
@@ -474,7 +520,8 @@ def _repack(raw_fmu: Path, target: Path, default_experiment: Optional[dict],
                 name = info.filename
                 if name == "modelDescription.xml" or name.startswith("documentation/"):
                     continue
-                if "/__pycache__/" in name or name.endswith(".pyc") or _is_compiled_module(name):
+                if ("/__pycache__/" in name or name.endswith(".pyc") or _is_compiled_module(name)
+                        or _offline(name)):
                     continue
                 data = zin.read(name)
                 if shim_binary is not None and name == linux_binary:
@@ -524,26 +571,8 @@ def postprocess_model_description3(xml: bytes) -> bytes:
         problems.append("no DefaultExperiment (set default_experiment on the slave class)")
     if problems:
         raise FmuBuildError("modelDescription.xml (FMI 3.0): " + "; ".join(problems))
-    try:
-        unit_element = unit_definitions(units)
-    except ValueError as exc:
-        raise FmuBuildError(str(exc)) from None
-    for old in root.findall("UnitDefinitions"):
-        root.remove(old)
-    if units:
-        root.append(unit_element)
-    children = sorted(list(root), key=lambda e: _ROOT_ORDER3.index(e.tag)
-                      if e.tag in _ROOT_ORDER3 else len(_ROOT_ORDER3))
-    for child in list(root):
-        root.remove(child)
-    root.extend(children)
-    tool = root.get("generationTool", "PythonFMU3")
-    if "fmu_build" not in tool:
-        root.set("generationTool", f"{tool} + eddybrake tools/fmu_build.py")
-    ET.indent(root, space="  ")
-    buffer = io.BytesIO()
-    ET.ElementTree(root).write(buffer, encoding="UTF-8", xml_declaration=True)
-    return buffer.getvalue() + b"\n"
+    unit_element = _unit_definitions(units)
+    return _finish_model_description(root, unit_element if units else None, _ROOT_ORDER3, "PythonFMU3")
 
 
 def fmi2_script_of(script3: Path) -> Path:
@@ -567,17 +596,8 @@ def build_fmu3(script: Path | str, out_dir: Path | str = FMI3_OUT, validate: boo
     ``canSerializeFMUState`` and ``canHandleVariableCommunicationStepSize`` are on (pythonfmu3
     writes the last one false unless asked); ``fmpy validate`` must find no problem.
     """
-    import json
     args = {"script": str(script), "out_dir": str(out_dir), "validate": validate}
-    code = ("import json, sys; sys.path[:0] = [sys.argv[2], sys.argv[3]]\n"
-            "from tools.fmu_build import _build_fmu3_here, FmuBuildError\n"
-            "try:\n    print(_build_fmu3_here(**json.loads(sys.argv[1])))\n"
-            "except FmuBuildError as exc:\n    print(exc, file=sys.stderr); sys.exit(3)\n")
-    done = subprocess.run([sys.executable, "-c", code, json.dumps(args), str(REPO), str(SRC)],
-                          capture_output=True, text=True, cwd=str(REPO))
-    if done.returncode != 0:
-        raise FmuBuildError(done.stderr.strip() or f"building {script} failed (exit {done.returncode})")
-    return Path(done.stdout.strip().splitlines()[-1])
+    return _run_in_child("_build_fmu3_here", args, f"building {script} failed")
 
 
 def _build_fmu3_here(script: str, out_dir: str, validate: bool = True) -> Path:
@@ -618,17 +638,12 @@ def _build_fmu3_here(script: str, out_dir: str, validate: bool = True) -> Path:
             for info in zin.infolist():
                 name = info.filename
                 if (name == "modelDescription.xml" or "/__pycache__/" in name
-                        or name.endswith(".pyc") or _is_compiled_module(name)):
+                        or name.endswith(".pyc") or _is_compiled_module(name)
+                        or _offline(name, fmi3=True)):
                     continue
                 zout.writestr(name, zin.read(name))
             for module in ccore:      # this interpreter's build only, as build_fmu
                 zout.write(module, CCORE_RESOURCES + module.name)
         os.replace(tmp_target, target)
-    if validate:
-        from fmpy.validation import validate_fmu
-        problems = validate_fmu(str(target))
-        if problems:
-            raise FmuBuildError(f"fmpy validate found {len(problems)} problem(s) in {target}:\n  "
-                                + "\n  ".join(problems))
-    return target
+    return _validated(target) if validate else target
 
