@@ -29,6 +29,7 @@ from types import SimpleNamespace
 from fmpy import extract, read_model_description
 from lxml import etree
 
+from .slaves import FMUError, SlaveLog
 from .ssp import (NS, OSP_ANNOTATION, Component, Connection, Connector, Parameter, SSPError,
                   SystemStructure, _is_file, _number, _parse_units, open_ssp, unit_conversion)
 
@@ -197,9 +198,9 @@ class _Plan:
         self.complete = sorted(self.where) == list(range(total))   # every element of each array
 
 
-class Slave3:
+class Slave3(SlaveLog):
     """The master's slave for an FMI 3.0 co-simulation FMU (module docstring); same attributes
-    and calls as ``master._Slave``."""
+    and calls as ``slaves._Slave``."""
 
     fmi3 = True
 
@@ -309,23 +310,8 @@ class Slave3:
 
     def check(self, status: int, function: str, t: float) -> None:
         if status > 1:
-            from .master import FMUError
             raise FMUError(self.name, function.replace("fmi2", "fmi3").replace("Real", "Float64"), t,
                            status, self.detail())
-
-    def detail(self) -> str:
-        if self.last_problem is not None and self.last_problem[0] == self.step_of_log():
-            return self.last_problem[1]
-        return ""
-
-    def step_of_log(self) -> int:
-        return self._step_counter() if self._step_counter is not None else 0
-
-    def note_log(self, status: int, text: str) -> None:
-        """As ``master._Slave.note_log``."""
-        self.log_messages.append(text)
-        if status >= 1:
-            self.last_problem = (self.step_of_log(), text)
 
 
 class _Fmi2Names:

@@ -134,7 +134,8 @@ def _check_system(structure: SystemStructure) -> str:
         raise ValueError(f"{where}: connections must carry values unchanged (factor 1, offset 0), "
                          f"got a conversion on {converted[0]}")
     from .master import Master             # the master's own ordering rule, on the structure alone
-    order = Master._step_order(SimpleNamespace(structure=structure))
+    order = Master._step_order(SimpleNamespace(structure=structure, order_given=False, order=[],
+                                               algorithm="gauss-seidel", order_warning=None))
     if order != ["controller", "target", "chaser"]:
         raise ValueError(f"{where}: the master's Gauss-Seidel order must be controller, target, chaser, got {order}")
     return "three-body"
