@@ -32,38 +32,20 @@ import itertools
 import math
 import os
 import random
-import struct
 
 import pytest
 
 from eddybrake import compiled, orbit
 from eddybrake.bodies import ChaserModel, TargetModel
+from tests.compiled_support import bits, require_compiled
 
-_cbodies, _reason = compiled.load("_cbodies")
-if _cbodies is None:
-    if os.environ.get("CI") and not compiled.forced_python():
-        raise RuntimeError(f"CI: the compiled module is required: {_reason}")
-    pytest.skip(_reason, allow_module_level=True)
+_cbodies = require_compiled("_cbodies")
 
 MU = orbit.MU_EARTH
 STATES_PER_TARGET_COMBO = 3        # 384 combinations: 1152 states
 STATES_PER_CHASER_COMBO = 32       # 32 combinations: 1024 states
 TARGET_OUTPUTS = ("state", "time_s", "F_tc_avg_N", "T_tc_avg_N", "B_coil_N", "F_eddy_N",
                   "T_eddy_T", "B_earth_N")
-
-
-def _bits(x):
-    """The packed doubles of a nested tuple of floats (bit-exact comparison, NaN-safe)."""
-    flat = []
-
-    def walk(v):
-        if isinstance(v, (tuple, list)):
-            for w in v:
-                walk(w)
-        else:
-            flat.append(float(v))
-    walk(x)
-    return struct.pack(f"<{len(flat)}d", *flat)
 
 
 def _unit(v):
@@ -175,7 +157,7 @@ TARGET_COMBOS = list(itertools.product(["exact", "dipole"], ["off", "dipole", "i
 
 
 def _target_outputs(m):
-    return _bits([getattr(m, name) for name in TARGET_OUTPUTS])
+    return bits([getattr(m, name) for name in TARGET_OUTPUTS])
 
 
 @pytest.mark.parametrize("earth", ["off", "dipole", "igrf"])
@@ -202,7 +184,7 @@ def test_target_agrees_bit_for_bit(earth):
                 # the loads at a stage of that step (the C's own loads, as the tests of
                 # tests/test_bodies.py use them against the truths)
                 tau, stage = h * rng.choice([0.0, 0.5, 1.0, rng.random()]), _random_orbit_state(rng, 0.3)
-                assert _bits(cc.core_loads(t + tau, stage)) == _bits(py.loads(t + tau, stage))
+                assert bits(cc.core_loads(t + tau, stage)) == bits(py.loads(t + tau, stage))
                 t += h
             n += 1
     assert n == len(combos) * STATES_PER_TARGET_COMBO
@@ -245,9 +227,9 @@ def test_chaser_agrees_bit_for_bit():
         assert (py.core, cc.core, cc.core_reason) == ("python", "compiled", "")
         for _ in range(STATES_PER_CHASER_COMBO):
             py.state = cc.state = _random_orbit_state(rng, 0.02)
-            assert _bits(cc.coil_outputs()) == _bits(py.coil_outputs())
+            assert bits(cc.coil_outputs()) == bits(py.coil_outputs())
             stage = _random_orbit_state(rng, 0.02)
-            assert _bits(cc.core_loads(0.0, stage)) == _bits(py.loads(0.0, stage))
+            assert bits(cc.core_loads(0.0, stage)) == bits(py.loads(0.0, stage))
             t = rng.uniform(0.0, 1e5)
             for _ in range(2):
                 inputs = (_gauss3(rng, 0.5), _gauss3(rng, 0.05), _gauss3(rng, 1e-3), _gauss3(rng, 1e-3))
@@ -255,8 +237,8 @@ def test_chaser_agrees_bit_for_bit():
                 for m in (py, cc):
                     m.set_inputs(*inputs)
                     m.step(t, h)
-                assert _bits(cc.state) == _bits(py.state)
-                assert _bits(cc.coil_outputs()) == _bits(py.coil_outputs())
+                assert bits(cc.state) == bits(py.state)
+                assert bits(cc.coil_outputs()) == bits(py.coil_outputs())
                 t += h
             n += 1
     assert n >= 1000
@@ -368,15 +350,15 @@ def test_chaser_bad_input_gives_the_python_error(name):
         m.set_inputs(*inputs)
         step_errors.append(_raised(lambda: m.step(0.0, h)))
         if step_errors[-1] is not None:
-            assert _bits(m.state) == _bits(state), "a failed step committed something"
+            assert bits(m.state) == bits(state), "a failed step committed something"
         output_errors.append(_raised(m.coil_outputs))
     assert step_errors[0] is not None or outputs_raise
     assert step_errors[1] == step_errors[0]
-    assert _bits(models[1].state) == _bits(models[0].state)
+    assert bits(models[1].state) == bits(models[0].state)
     assert output_errors[1] == output_errors[0]
     assert (output_errors[0] is not None) == outputs_raise
     if output_errors[0] is None:
-        assert _bits(models[1].coil_outputs()) == _bits(models[0].coil_outputs())
+        assert bits(models[1].coil_outputs()) == bits(models[0].coil_outputs())
 
 
 def test_core_choice_and_forced_python(monkeypatch):
@@ -450,7 +432,7 @@ def test_coupled_ariane4_run_agrees():
     for k in range(steps):
         _coupled_step(*py, k, offset)
         _coupled_step(*cc, k, offset)
-        if (_target_outputs(cc[0]) != _target_outputs(py[0]) or _bits(cc[1].state) != _bits(py[1].state)):
+        if (_target_outputs(cc[0]) != _target_outputs(py[0]) or bits(cc[1].state) != bits(py[1].state)):
             first_difference = k
             break
     assert first_difference is None, f"the cores differ from step {first_difference}"

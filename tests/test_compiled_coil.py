@@ -17,35 +17,16 @@ the environment variable ``CI`` is set.  Runs against the sanitizer build too
 from __future__ import annotations
 
 import math
-import os
 import random
-import struct
 
 import pytest
 
-from eddybrake import coil, compiled
+from eddybrake import coil
+from tests.compiled_support import bits, require_compiled
 
-_ccoil, _reason = compiled.load("_ccoil")
-if _ccoil is None:
-    if os.environ.get("CI") and not compiled.forced_python():
-        raise RuntimeError(f"CI: the compiled module is required: {_reason}")
-    pytest.skip(_reason, allow_module_level=True)
+_ccoil = require_compiled("_ccoil")
 
 N_RANDOM = 400          # per point family below; 7 families of loop points + dipoles: > 2500
-
-
-def _bits(x):
-    """The packed doubles of a nested tuple of floats (bit-exact comparison, NaN-safe)."""
-    flat = []
-
-    def walk(v):
-        if isinstance(v, (tuple, list)):
-            for w in v:
-                walk(w)
-        else:
-            flat.append(float(v))
-    walk(x)
-    return struct.pack(f"<{len(flat)}d", *flat)
 
 
 def _unit(v):
@@ -128,7 +109,7 @@ def _loop_cases():
 LOOP_CASES = _loop_cases()
 
 
-def test_loop_field_and_jacobian_bits():
+def test_loop_field_and_jacobianbits():
     counts, raised = {}, 0
     for family, (turns, current, a), centre, axis, point in LOOP_CASES:
         try:
@@ -139,7 +120,7 @@ def test_loop_field_and_jacobian_bits():
                 _ccoil.loop_field_and_jacobian(turns, current, a, centre, axis, point)
             continue
         got = _ccoil.loop_field_and_jacobian(turns, current, a, centre, axis, point)
-        assert _bits(got) == _bits(want), (family, turns, current, a, centre, axis, point)
+        assert bits(got) == bits(want), (family, turns, current, a, centre, axis, point)
         counts[family] = counts.get(family, 0) + 1
     assert raised < 10
     assert all(counts[f] >= N_RANDOM - 10 for f in counts) and len(counts) == 7, counts
@@ -164,7 +145,7 @@ def test_regions_are_all_reached():
     assert min(branches.values()) >= 50, branches
 
 
-def test_kernel_and_constants_bits():
+def test_kernel_and_constantsbits():
     rng = random.Random(7)
     for _ in range(2000):
         r = rng.choice([rng.uniform(0.0, 3.0), 10.0 ** rng.uniform(-15, 6), 1.0 + rng.gauss(0, 1e-6)])
@@ -172,17 +153,17 @@ def test_kernel_and_constants_bits():
         z = rng.choice([0.0, rng.uniform(-3.0, 3.0), 10.0 ** rng.uniform(-12, 6)])
         if omr * omr + z * z < 1e-26:
             continue
-        assert _bits(_ccoil.kernel_all(r, omr, z)) == _bits(coil._kernel_all(r, omr, z))
+        assert bits(_ccoil.kernel_all(r, omr, z)) == bits(coil._kernel_all(r, omr, z))
     for _ in range(300):
         turns, current, a = _random_coil(rng)
-        assert _bits(_ccoil.loop_constants(turns, current, a)) == \
-            _bits(coil._loop_constants(turns, current, a))
+        assert bits(_ccoil.loop_constants(turns, current, a)) == \
+            bits(coil._loop_constants(turns, current, a))
         axis = _random_axis(rng)
-        assert _bits(_ccoil.loop_moment(turns, current, a, axis)) == \
-            _bits(coil.loop_moment(turns, current, a, axis))
+        assert bits(_ccoil.loop_moment(turns, current, a, axis)) == \
+            bits(coil.loop_moment(turns, current, a, axis))
 
 
-def test_dipole_field_and_jacobian_bits():
+def test_dipole_field_and_jacobianbits():
     rng = random.Random(72)
     n = 0
     for _ in range(1500):
@@ -190,8 +171,8 @@ def test_dipole_field_and_jacobian_bits():
         r = tuple(rng.gauss(0.0, 1.0) * 10.0 ** rng.uniform(-6, 8) for _ in range(3))
         if rng.random() < 0.1:
             r = (0.0, 0.0, rng.uniform(-10.0, 10.0))
-        assert _bits(_ccoil.dipole_field_and_jacobian(m, r)) == \
-            _bits(coil.dipole_field_and_jacobian(m, r)), (m, r)
+        assert bits(_ccoil.dipole_field_and_jacobian(m, r)) == \
+            bits(coil.dipole_field_and_jacobian(m, r)), (m, r)
         n += 1
     assert n >= 1000
 
@@ -222,7 +203,7 @@ def test_loop_invalid_input_nonzero_status(index, value):
     (500.0, 0.0, 1.65, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), (1.0, 2.0, 3.0)),    # no current
     (500.0, 115.0, 1.65, (0.0, 0.0, 0.0), (1e-160, 0.0, 0.0), (1.0, 2.0, 3.0)),  # nn underflows
 ])
-def test_loop_edge_input_no_error_and_same_bits(args):
+def test_loop_edge_input_no_error_and_samebits(args):
     """Where the Python does not raise (even if the result is not finite), neither does the C."""
     try:
         want = coil.loop_field_and_jacobian(*args)
@@ -230,7 +211,7 @@ def test_loop_edge_input_no_error_and_same_bits(args):
         with pytest.raises(ValueError, match="coil_field status"):
             _ccoil.loop_field_and_jacobian(*args)
         return
-    assert _bits(_ccoil.loop_field_and_jacobian(*args)) == _bits(want)
+    assert bits(_ccoil.loop_field_and_jacobian(*args)) == bits(want)
 
 
 @pytest.mark.parametrize("m, r", [
@@ -262,12 +243,12 @@ def test_moment_and_constants_invalid_input_nonzero_status(args):
             _ccoil.loop_constants(*args[:3])
 
 
-def test_int_inputs_same_bits():
+def test_int_inputs_samebits():
     """Python ints where floats are expected (exact in doubles): the same bits."""
     args = (500, 115, 2, (0, 0, 0), (0, 0, 1), (1, 2, 3))
     for point in [(1, 2, 3), (0, 0, 5), (3, 0, 0), (10 ** 12, 0, 1)]:
         args = args[:5] + (point,)
-        assert _bits(_ccoil.loop_field_and_jacobian(*args)) == \
-            _bits(coil.loop_field_and_jacobian(*args))
-    assert _bits(_ccoil.dipole_field_and_jacobian((1, 2, 3), (4, 5, 6))) == \
-        _bits(coil.dipole_field_and_jacobian((1, 2, 3), (4, 5, 6)))
+        assert bits(_ccoil.loop_field_and_jacobian(*args)) == \
+            bits(coil.loop_field_and_jacobian(*args))
+    assert bits(_ccoil.dipole_field_and_jacobian((1, 2, 3), (4, 5, 6))) == \
+        bits(coil.dipole_field_and_jacobian((1, 2, 3), (4, 5, 6)))

@@ -27,7 +27,6 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import os
 import random
 import struct
 
@@ -36,12 +35,9 @@ import pytest
 from eddybrake import compiled
 from eddybrake import guidance as g
 from eddybrake.guidance import Controller, Sensed, StepOutput
+from tests.compiled_support import require_compiled
 
-_ccontroller, _reason = compiled.load("_ccontroller")
-if _ccontroller is None:
-    if os.environ.get("CI") and not compiled.forced_python():
-        raise RuntimeError(f"CI: the compiled module is required: {_reason}")
-    pytest.skip(_reason, allow_module_level=True)
+_ccontroller = require_compiled("_ccontroller")
 
 SEED = 20240617
 DELAYS = (0.0, 1.0, 2.5, 9.7)      # none, one step, fractional, ~10-40 samples held (growth)

@@ -22,37 +22,18 @@ tests/test_compiled_fmus.py).
 from __future__ import annotations
 
 import math
-import os
 import random
-import struct
 
 import pytest
 
-from eddybrake import compiled, orbit
+from eddybrake import orbit
 from eddybrake import rigid_body as rb
 from eddybrake.vec import quat_to_dcm
+from tests.compiled_support import bits, require_compiled
 
-_crigid, _reason = compiled.load("_crigid")
-if _crigid is None:
-    if os.environ.get("CI") and not compiled.forced_python():
-        raise RuntimeError(f"CI: the compiled module is required: {_reason}")
-    pytest.skip(_reason, allow_module_level=True)
+_crigid = require_compiled("_crigid")
 
 N_RANDOM = 1500        # random cases per test (each case: conserve on and off)
-
-
-def _bits(x):
-    """The packed doubles of a nested tuple of floats (bit-exact comparison, NaN-safe)."""
-    flat = []
-
-    def walk(v):
-        if isinstance(v, (tuple, list)):
-            for w in v:
-                walk(w)
-        else:
-            flat.append(float(v))
-    walk(x)
-    return struct.pack(f"<{len(flat)}d", *flat)
 
 
 def _random_inertia(rng, diagonal):
@@ -159,10 +140,10 @@ def test_rk4_step_compiled_equals_python_bit_for_bit(diagonal):
         for conserve in (True, False):
             res, py, (status, state, acc) = _both(s, t, h, mass, I, J, conserve, loads_args)
             assert status == 0, (i, conserve, res)
-            assert _bits(state) == _bits(res), (i, conserve, s, state, res)
-            assert _bits(acc[0]) == _bits(py.accF + py.accT), (i, conserve)
+            assert bits(state) == bits(res), (i, conserve, s, state, res)
+            assert bits(acc[0]) == bits(py.accF + py.accT), (i, conserve)
             assert acc[1] == py.calls == 4
-            if conserve and _bits(res) != _bits(rb.rk4_step(s, t, h, mass, I, J, py, False,
+            if conserve and bits(res) != bits(rb.rk4_step(s, t, h, mass, I, J, py, False,
                                                             weighted=True)):
                 n_projected += 1
     assert n_projected > N_RANDOM // 2     # the projection really changed most results
@@ -192,14 +173,14 @@ def test_derivative_and_projection_compiled_equal_python():
         mass = 10.0 ** rng.uniform(1.0, 4.0)
         F = tuple(rng.uniform(-1e4, 1e4) for _ in range(3))
         T = tuple(rng.uniform(-1.0, 1.0) for _ in range(3))
-        assert _bits(_crigid.derivative(s, mass, I, J, F, T)) == _bits(
+        assert bits(_crigid.derivative(s, mass, I, J, F, T)) == bits(
             rb.derivative(s, mass, I, J, F, T)), i
         q = _random_unit_quaternion(rng)
         w = s[10:13]
         H = rb.angular_momentum_N(q, w, I)
         dK = rng.choice([0.0, 1e-12, rng.uniform(-1e-7, 1e-7)])   # none, tiny, a correction
         K = rb.rotational_kinetic_energy(w, I) * (1.0 + dK)
-        assert _bits(_crigid.project_rotational_invariants(q, H, K, J)) == _bits(
+        assert bits(_crigid.project_rotational_invariants(q, H, K, J)) == bits(
             rb.project_rotational_invariants(q, H, K, J)), i
 
 
@@ -249,4 +230,4 @@ def test_failing_loads_stop_the_step(fail_stage):
     assert (status, out) == (_crigid.RB_LOADS_FAILED, None)
     assert isinstance(res, RuntimeError)
     assert acc[1] == py.calls == fail_stage
-    assert _bits(acc[0]) == _bits(py.accF + py.accT)
+    assert bits(acc[0]) == bits(py.accF + py.accT)
