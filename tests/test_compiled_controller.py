@@ -12,9 +12,9 @@ a tolerance.
 
 Covered: >= 1000 random sensed states over every switch combination (pointing law, eps_r_dot
 mode, inaccuracy mode, chi_cm 0 / small / large, delay 0 / = h / fractional / many samples,
-theta_d 0 / -0 / signed, an infinite tau, coil axes, full inertias, varying steps, large t), with
-exact edge geometries mixed in; get_state / set_state through JSON mid-run; moving a state between
-the cores mid-run; every rejected step (the C returns a status and the Python reference raises its
+theta_d 0 / -0 / signed, the vector law's cone theta_d in (0, pi/2], an infinite tau, coil axes,
+full inertias, varying steps, large t), with exact edge geometries mixed in; get_state /
+set_state through JSON mid-run; moving a state between the cores mid-run; every rejected step (the C returns a status and the Python reference raises its
 ValueError, with the same message and no trace in the state or the random stream); the core
 selection (``core``, ``EDDYBRAKE_PURE_PYTHON``).
 
@@ -122,6 +122,17 @@ def combos():
             pointing_law=law, eps_r_dot_mode=mode, inaccuracy_mode=inacc, delay_s=delay,
             chi_cm=chi_cm, desired_angle_rad=theta_d, seed=k, coil_axis_C=axes[k % 4],
             inertia_C=random_inertia(rng), mass_kg=rng.uniform(500.0, 3000.0),
+            desired_distance_m=rng.uniform(5.0, 15.0), d_th_m=rng.uniform(0.5, 2.0),
+            tau_m1=20.0, tau_m2=rng.choice((12.0, 2000.0)), tau_m3=(700.0, math.inf)[k % 2],
+            tau_m4=rng.choice((2.0, 10.0)), tau_m5=rng.choice((1e-4, 6.0))))
+    # the vector law's cone (0 < theta_d <= pi/2: pointing_error_cone, cone_roll_damping), every
+    # other switch along
+    for k, (mode, inacc, delay, chi_cm) in enumerate(itertools.product(
+            g.EPS_R_DOT_MODES, g.INACCURACY_MODES, DELAYS, CHI_CMS)):
+        out.append(dict(
+            pointing_law="vector", eps_r_dot_mode=mode, inaccuracy_mode=inacc, delay_s=delay,
+            chi_cm=chi_cm, desired_angle_rad=(math.pi / 2, 0.4, 1e-3)[k % 3], seed=1000 + k,
+            coil_axis_C=axes[k % 4], inertia_C=random_inertia(rng), mass_kg=rng.uniform(500.0, 3000.0),
             desired_distance_m=rng.uniform(5.0, 15.0), d_th_m=rng.uniform(0.5, 2.0),
             tau_m1=20.0, tau_m2=rng.choice((12.0, 2000.0)), tau_m3=(700.0, math.inf)[k % 2],
             tau_m4=rng.choice((2.0, 10.0)), tau_m5=rng.choice((1e-4, 6.0))))

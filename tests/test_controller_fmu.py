@@ -501,8 +501,9 @@ BAD_AT_INIT = [
     ({"d_th_m": math.inf}, "parameter d_th_m must be > 0 m, got inf"),
     ({"pointing_law": 3}, "parameter pointing_law must be in [0, 2], got 3"),
     ({"eps_r_dot_mode": -1}, "parameter eps_r_dot_mode must be in [0, 1], got -1"),
-    ({"pointing_law": 2, "desired_angle_rad": 0.3},
-     "parameter desired_angle_rad must be 0 rad with pointing_law 'vector', got 0.3"),
+    ({"pointing_law": 2, "desired_angle_rad": 2.0},
+     "parameter desired_angle_rad must be in [0, pi/2] rad with pointing_law 'vector' (a cone "
+     "half-angle), got 2.0"),
     ({"desired_angle_rad": 4.0}, "parameter desired_angle_rad must be in [-3.14159, 3.14159] rad"
                                  ", got 4.0"),
     ({"chaser_mass_kg": -1.0}, "input chaser_mass_kg must be > 0 kg, got -1.0"),

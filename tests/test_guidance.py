@@ -357,14 +357,86 @@ def test_linear2d_signed_and_theta_d():
         pytest.approx(0.0, abs=1e-15)
 
 
-def test_vector_law_rejects_theta_d_and_linear2d_rejects_axis_on_z():
+def test_vector_law_rejects_theta_d_off_its_cone_range_and_linear2d_rejects_axis_on_z():
     s = planar_state(1.2, 1.0, 0.0, 0.0)
-    with pytest.raises(ValueError, match="desired_angle_rad must be 0 rad"):
-        g.guidance_errors(s, (1, 0, 0), 10.0, 0.1, "vector")
+    for bad in (-0.1, 0.5 * math.pi + 1e-9, 3.0):      # a cone half-angle: [0, pi/2]
+        with pytest.raises(ValueError, match=r"desired_angle_rad must be in \[0, pi/2\] rad"):
+            g.guidance_errors(s, (1, 0, 0), 10.0, bad, "vector")
     with pytest.raises(ValueError, match="coil axis off the z axis"):
         g.guidance_errors(s, (0, 0, 1), 10.0, 0.0, "linear2d")
     with pytest.raises(ValueError, match="pointing_law must be one of"):
         g.guidance_errors(s, (1, 0, 0), 10.0, 0.0, "sine")
+
+
+@pytest.mark.parametrize("theta_d", [math.pi / 2, 0.4, 1e-3])
+@pytest.mark.parametrize("mode", g.EPS_R_DOT_MODES)
+def test_vector_law_cone_matches_numpy_rotation_truth(theta_d, mode):
+    """The vector law at a desired angle (pointing_error_cone, its rate, cone_roll_damping) against
+    an independent truth: scipy's rotation by e_hat * (psi - theta_d) puts m_hat at theta_d from
+    u_r (so e is the rotation to the cone, |e| = |sin(psi - theta_d)|); e_dot by central
+    differences of that construction along the instantaneous motion; the torque of eq (41) with
+    the roll term -sin(theta_d) (omega_c . u_r) u_r, which opposes the roll (power < 0)."""
+    rng = np.random.default_rng(RNG_SEED + 7)
+    gains = g.nominal_gains(TAUS)
+    R1, R2, R3, R4, R5 = gains
+    for _ in range(40):
+        s = small_rel_velocity(random_sensed(rng), rng)
+        axis = tuple(np.asarray(rng.normal(size=3)) / 1.0)
+        a = np.asarray(axis) / np.linalg.norm(axis)
+        inertia = random_inertia(rng)
+        err = g.guidance_errors(s, tuple(a), 10.0, theta_d, "vector", mode)
+        tq = g.maneuvers(err, gains, 1402.0, 10.0, inertia)[2]
+        R_C = rot(s.q_CN)
+        r = np.subtract(s.r_TN_N, s.r_CN_N)
+        rd = np.subtract(s.v_TN_N, s.v_CN_N)
+        m = R_C @ a
+        w = R_C @ np.asarray(s.omega_CN_C, float)
+
+        def cone_error(t):
+            rr = r + rd * t
+            uu = rr / np.linalg.norm(rr)
+            mm = Rotation.from_rotvec(w * t).apply(m)
+            psi = math.acos(np.clip(mm @ uu, -1.0, 1.0))
+            ax = np.cross(mm, uu) / np.linalg.norm(np.cross(mm, uu))
+            return math.sin(psi - theta_d) * ax, uu, mm, ax, psi
+
+        e, u, _, ax, psi = cone_error(0.0)
+        on_cone = Rotation.from_rotvec((psi - theta_d) * ax).apply(m)
+        assert math.acos(np.clip(on_cone @ u, -1, 1)) == pytest.approx(theta_d, abs=1e-9)
+        dt = 1e-5
+        e_dot = (cone_error(dt)[0] - cone_error(-dt)[0]) / (2 * dt)
+        e_N = R_C @ np.asarray(err.p_C)
+        np.testing.assert_allclose(e_N, e, atol=1e-12)
+        assert err.eps_theta == pytest.approx(abs(math.sin(psi - theta_d)), abs=1e-12)
+        np.testing.assert_allclose(g.pointing_error_rate_cone(
+            tuple(u), tuple((rd - (u @ rd) * u) / np.linalg.norm(r)), tuple(m), tuple(w), theta_d),
+            e_dot, atol=1e-6 * (1 + np.linalg.norm(e_dot)))
+        roll = -math.sin(theta_d) * (w @ u) * u
+        np.testing.assert_allclose(R_C @ np.asarray(err.d_C), e_dot + roll,
+                                   atol=1e-6 * (1 + np.linalg.norm(e_dot)))
+        T = np.asarray(inertia) @ (R_C.T @ (R4 * e + R5 * (e_dot + roll)))
+        np.testing.assert_allclose(tq, T, atol=1e-6 * np.linalg.norm(T) + 1e-9)
+        # the roll term alone against a roll about u_r: negative power for a positive definite I
+        T_roll = np.asarray(inertia) @ (R_C.T @ (R5 * roll))
+        assert (R_C @ T_roll) @ ((w @ u) * u) <= 0.0
+
+
+def test_vector_law_cone_zero_on_cone_and_equals_vector_law_near_zero():
+    """On the cone the error vanishes; at theta_d -> 0 the cone error tends to m_hat x u_r (the
+    vector law at 0) as cos(theta_d), linearly in theta_d."""
+    u = (1.0, 0.0, 0.0)
+    for td in (0.4, math.pi / 2):
+        m = (math.cos(td), math.sin(td), 0.0)
+        assert max(abs(x) for x in g.pointing_error_cone(u, m, td)) < 1e-15
+    m = (math.cos(0.3), 0.0, math.sin(0.3))
+    w = g.pointing_error_vector(u, m)
+    for td in (1e-4, 1e-6):
+        e = g.pointing_error_cone(u, m, td)
+        dev = max(abs(a - b) for a, b in zip(e, w))
+        assert dev == pytest.approx(td * math.cos(0.3), rel=1e-3)   # sin(psi - td) - sin(psi)
+    # m_hat along u_r: the axis is undefined, the cone law gives 0 (documented)
+    assert g.pointing_error_cone(u, u, math.pi / 2) == (0.0, 0.0, 0.0)
+    assert g.pointing_error_rate_cone(u, (0.0, 0.1, 0.0), u, (0.0, 0.0, 0.2), 0.5) == (0.0, 0.0, 0.0)
 
 
 def test_cosine_law_is_quadratic_in_pointing_angle():
@@ -683,8 +755,11 @@ def test_parameter_validation_messages(name, value, message):
 
 
 def test_parameter_combinations_and_unknown_names():
-    with pytest.raises(ValueError, match="desired_angle_rad must be 0 rad with pointing_law"):
-        Controller(dict(pointing_law="vector", desired_angle_rad=0.1))
+    for bad in (-0.1, 2.0):
+        with pytest.raises(ValueError, match=r"desired_angle_rad must be in \[0, pi/2\] rad with "
+                                             "pointing_law 'vector'"):
+            Controller(dict(pointing_law="vector", desired_angle_rad=bad))
+    Controller(dict(pointing_law="vector", desired_angle_rad=0.5 * math.pi))   # configuration perp
     with pytest.raises(ValueError, match=r"unknown controller parameter\(s\) \['tau_m6'\]"):
         Controller(dict(tau_m6=1.0))
     Controller(dict(tau_m3=math.inf))  # inf switches a term off

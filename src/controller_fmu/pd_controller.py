@@ -77,7 +77,8 @@ class PdController(FmuSlave):
                       check=POSITIVE)
         self.add_real("desired_angle_rad", "parameter", s["desired_angle_rad"], "rad",
                       "desired angle theta_d between coil axis and line of sight (eq 36; signed "
-                      "about +z of ECI for pointing_law 1; must be 0 for pointing_law 2)",
+                      "about +z of ECI for pointing_law 1; a cone half-angle in [0, pi/2] for "
+                      "pointing_law 2: pi/2 is the configuration perpendicular)",
                       check=Range(-pi, pi))
         self.add_real("delay_s", "parameter", s["delay_s"], "s",
                       "pure delay tau of the executed maneuvers (seed 000 eq 47), any value >= 0",
@@ -143,7 +144,8 @@ class PdController(FmuSlave):
                       "rate of the distance error [1/s] at t (eq 37, reading eps_r_dot_mode)")
         self.add_real("eps_theta", "output", 0.0, "1",
                       "pointing error at t, by pointing_law: 0 cos(theta_d) - u_r.m_c [-] "
-                      "(eq 36), 1 signed planar angle [rad] (eq 52), 2 |m_c x u_r| = sin(psi) [-]")
+                      "(eq 36), 1 signed planar angle [rad] (eq 52), 2 |m_c x u_r| = sin(psi) [-] "
+                      "(|sin(psi - theta_d)| for theta_d != 0)")
         self.add_real("eps_theta_dot", "output", 0.0, "1/s",
                       "rate of the pointing error at t [1/s] (rad/s for pointing_law 1)")
         self.add_real("pointing_angle_deg", "output", 0.0, "deg",
@@ -205,7 +207,7 @@ class PdController(FmuSlave):
 
     # ------------------------------------------------------------------ FmuSlave hooks
     def validate(self):
-        """The core's parameter combinations (e.g. desired_angle_rad = 0 with pointing_law 2),
+        """The core's parameter combinations (e.g. desired_angle_rad in [0, pi/2] with pointing_law 2),
         checked with the start values of the chaser inputs; messages name the FMI variables.
 
         The base class calls this at initialization and whenever a parameter changed.  The

@@ -11,6 +11,8 @@ Layers (all plain floats, stdlib only - this module runs inside the controller F
 * pure kernels, one equation each: :func:`distance_error` (35), :func:`distance_error_rate`
   (37), :func:`pointing_error_cosine` (36), :func:`pointing_error_rate_cosine` (38),
   :func:`pointing_error_linear2d` (52), :func:`pointing_error_vector` (3D generalisation of 52),
+  :func:`pointing_error_cone` / :func:`pointing_error_rate_cone` / :func:`cone_roll_damping` (the
+  vector law at a desired angle theta_d of eq 36, e.g. configuration perpendicular),
   :func:`force_mc1` (39), :func:`force_mc2` (40), :func:`torque_mc1` (41), :func:`draw_chi` (46),
   :func:`inaccurate_gains` (44), :func:`inaccurate_maneuvers` (47), :func:`delta_v` (42);
 * :func:`guidance_errors` - all control variables of one sensed state (eqs 34-38, 17, 52);
@@ -34,7 +36,7 @@ from __future__ import annotations
 import cmath
 import random
 from dataclasses import dataclass, fields
-from math import atan2, cos, floor, isfinite, pi, sqrt
+from math import atan2, cos, floor, isfinite, pi, sin, sqrt
 from typing import NamedTuple, Sequence
 
 from . import compiled
@@ -46,7 +48,8 @@ __all__ = [
     "Sensed", "GuidanceErrors", "StepOutput", "ControllerParams", "Controller", "DelayLine",
     "distance_error", "distance_error_rate", "pointing_error_cosine",
     "pointing_error_rate_cosine", "pointing_error_linear2d", "pointing_error_rate_linear2d",
-    "pointing_error_vector", "pointing_error_rate_vector", "pointing_angle",
+    "pointing_error_vector", "pointing_error_rate_vector", "pointing_error_cone",
+    "pointing_error_rate_cone", "cone_roll_damping", "pointing_angle",
     "relative_attitude_angle", "force_mc1", "force_mc2", "torque_mc1", "draw_chi",
     "guidance_errors", "maneuvers", "nominal_gains", "inaccurate_gains", "inaccurate_maneuvers",
     "hold_average", "delta_v",
@@ -337,6 +340,110 @@ def pointing_error_rate_vector(u_r: Vec3, u_r_dot: Vec3, m_hat: Vec3, omega_c: V
     return add(cross(cross(omega_c, m_hat), u_r), cross(m_hat, u_r_dot))
 
 
+def pointing_error_cone(u_r: Vec3, m_hat: Vec3, theta_d: float) -> Vec3:
+    """3D vector pointing error to the cone of half-angle theta_d about the line of sight.
+
+    .. math:: \\vec e = \\sin(\\psi - \\theta_d)\\,\\hat w
+        = \\Big(\\cos\\theta_d - \\sin\\theta_d\\,\\frac{c}{s}\\Big)\\vec w, \\quad
+        \\vec w = \\hat m_c\\times\\vec u_r,\\; s = |\\vec w| = \\sin\\psi,\\;
+        c = \\hat m_c\\cdot\\vec u_r = \\cos\\psi
+
+    The rotation (axis :math:`\\hat w`, angle :math:`\\psi - \\theta_d`) that takes m_hat to
+    the nearest direction at the desired angle theta_d from u_r: the vector law
+    (:func:`pointing_error_vector`) generalised to seed 000's desired angle of eq (36); theta_d =
+    pi/2 is the configuration (perpendicular) of seed 000 sec. IV.A.1.  Not in seed 000.  Where
+    ``s = 0`` (m_hat along u_r, the axis undefined) it returns 0.
+
+    Parameters
+    ----------
+    u_r, m_hat : Vec3
+        Unit line of sight and unit coil axis, same frame.
+    theta_d : float
+        Desired angle between m_hat and u_r [rad], 0 <= theta_d <= pi/2.
+
+    Returns
+    -------
+    Vec3
+        :math:`\\vec e` [-], same frame; :math:`|\\vec e| = |\\sin(\\psi - \\theta_d)|`.
+    """
+    w = pointing_error_vector(u_r, m_hat)
+    s = norm(w)
+    if s == 0.0:
+        return (0.0, 0.0, 0.0)
+    return scale(cos(theta_d) - sin(theta_d) * dot(m_hat, u_r) / s, w)
+
+
+def pointing_error_rate_cone(u_r: Vec3, u_r_dot: Vec3, m_hat: Vec3, omega_c: Vec3,
+                             theta_d: float) -> Vec3:
+    """Exact inertial time derivative of :func:`pointing_error_cone`.
+
+    .. math:: \\dot{\\vec e} = k\\,\\dot{\\vec w} + \\dot k\\,\\vec w, \\quad
+        k = \\cos\\theta_d - \\sin\\theta_d\\,\\frac{c}{s}, \\quad
+        \\dot k = -\\sin\\theta_d\\,\\frac{\\dot c\\,s - c\\,\\dot s}{s^2}, \\quad
+        \\dot s = \\frac{\\vec w\\cdot\\dot{\\vec w}}{s}
+
+    with :math:`\\dot{\\vec w}` of :func:`pointing_error_rate_vector` and
+    :math:`\\dot c = -\\dot\\epsilon_\\theta` of eq (38) (:func:`pointing_error_rate_cosine`).
+    0 where ``s = 0``.
+
+    Parameters
+    ----------
+    u_r, u_r_dot : Vec3
+        Unit line of sight and its derivative [1/s], N frame.
+    m_hat : Vec3
+        Unit coil axis in N.
+    omega_c : Vec3
+        Chaser inertial angular velocity in N [rad/s].
+    theta_d : float
+        Desired angle [rad], 0 <= theta_d <= pi/2.
+
+    Returns
+    -------
+    Vec3
+        :math:`\\dot{\\vec e}` [1/s] in N.
+    """
+    w = pointing_error_vector(u_r, m_hat)
+    s = norm(w)
+    if s == 0.0:
+        return (0.0, 0.0, 0.0)
+    c = dot(m_hat, u_r)
+    w_dot = pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c)
+    c_dot = -pointing_error_rate_cosine(u_r, u_r_dot, m_hat, omega_c)
+    s_dot = dot(w, w_dot) / s
+    st = sin(theta_d)
+    k = cos(theta_d) - st * c / s
+    k_dot = -st * (c_dot * s - c * s_dot) / (s * s)
+    return add(scale(k, w_dot), scale(k_dot, w))
+
+
+def cone_roll_damping(u_r: Vec3, omega_c: Vec3, theta_d: float) -> Vec3:
+    """Derivative term against the chaser's roll about the line of sight, for theta_d != 0.
+
+    .. math:: \\vec q_{roll} = -\\sin\\theta_d\\,(\\vec\\omega_c\\cdot\\vec u_r)\\,\\vec u_r
+
+    A roll about u_r moves a coil axis at theta_d from u_r around the cone at
+    :math:`\\sin\\theta_d\\,\\vec\\omega_c\\cdot\\vec u_r`, and so the field at the target; the eddy
+    reaction (eq 9) drives it (:math:`\\vec T_{tc}\\cdot\\vec u_r = -\\vec T_{ct}\\cdot\\vec u_r \\ne 0`
+    when the field is not along u_r).  Added to the derivative vector of the cone law
+    (:func:`torque_mc1`: a torque :math:`-\\mathbf I_c R_{m5}\\sin\\theta_d(\\vec\\omega_c\\cdot\\vec u_r)\\vec u_r`
+    for a diagonal inertia with u_r on an axis), it damps that roll; it vanishes at theta_d = 0,
+    where a roll about u_r turns the coil about its own axis and changes nothing.  Not in seed 000.
+
+    Parameters
+    ----------
+    u_r, omega_c : Vec3
+        Unit line of sight and chaser inertial rate [rad/s], same frame.
+    theta_d : float
+        Desired angle [rad], 0 <= theta_d <= pi/2.
+
+    Returns
+    -------
+    Vec3
+        [1/s], same frame.
+    """
+    return scale(-sin(theta_d) * dot(omega_c, u_r), u_r)
+
+
 def pointing_angle(u_r: Vec3, m_hat: Vec3) -> float:
     """Angle psi between coil axis and line of sight, atan2(|m x u|, m . u), in [0, pi] [rad]."""
     return atan2(norm(cross(m_hat, u_r)), dot(m_hat, u_r))
@@ -517,7 +624,10 @@ def guidance_errors(s: Sensed, coil_axis_C: Vec3, d: float, theta_d: float = 0.0
       then :math:`\\mathbf I_c^{-1}\\vec T = (\\epsilon_\\theta R_{m4} +
       \\dot\\epsilon_\\theta R_{m5})\\vec k` as in eq (57);
     * ``"vector"``: :math:`\\vec e = \\hat m_c\\times\\vec u_r`, :math:`\\dot{\\vec e}`;
-      scalar outputs ``eps_theta = |e| = sin psi`` and ``eps_theta_dot = d|e|/dt``.
+      scalar outputs ``eps_theta = |e| = sin psi`` and ``eps_theta_dot = d|e|/dt``; with
+      ``0 < theta_d <= pi/2`` the cone law :math:`\\vec e` = :func:`pointing_error_cone`,
+      :math:`\\dot{\\vec e}` = :func:`pointing_error_rate_cone`, the derivative vector
+      :math:`\\dot{\\vec e}` + :func:`cone_roll_damping`, ``eps_theta = |sin(psi - theta_d)|``.
 
     Parameters
     ----------
@@ -528,7 +638,7 @@ def guidance_errors(s: Sensed, coil_axis_C: Vec3, d: float, theta_d: float = 0.0
     d : float
         Desired distance [m].
     theta_d : float
-        Desired angle [rad] (0 for the vector law).
+        Desired angle [rad] (vector law: 0, or a cone half-angle up to pi/2).
     pointing_law : {"cosine", "linear2d", "vector"}
     eps_r_dot_mode : {"derivative", "literal"}
 
@@ -565,16 +675,23 @@ def guidance_errors(s: Sensed, coil_axis_C: Vec3, d: float, theta_d: float = 0.0
         k_C = quat_rotate(q_NC, _Z_N)                                      # eq 57 axis
         p_C = scale(eps_theta, k_C)
         d_C = scale(eps_theta_dot, k_C)
-    elif pointing_law == "vector":
-        if theta_d != 0.0:
-            raise ValueError("desired_angle_rad must be 0 rad with pointing_law 'vector', "
-                             f"got {theta_d}")
+    elif pointing_law == "vector" and theta_d == 0.0:
         e = pointing_error_vector(u_r, m_hat)
         e_dot = pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c)
         eps_theta = norm(e)                                                # |e| = sin psi
         eps_theta_dot = dot(e, e_dot) / eps_theta if eps_theta > 0.0 else 0.0   # d|e|/dt
         p_C = quat_rotate(q_NC, e)
         d_C = quat_rotate(q_NC, e_dot)
+    elif pointing_law == "vector":                                         # cone, 0 < theta_d <= pi/2
+        if not (0.0 < theta_d <= 0.5 * pi):
+            raise ValueError("desired_angle_rad must be in [0, pi/2] rad with pointing_law "
+                             f"'vector' (a cone half-angle), got {theta_d}")
+        e = pointing_error_cone(u_r, m_hat, theta_d)
+        e_dot = pointing_error_rate_cone(u_r, u_r_dot, m_hat, omega_c, theta_d)
+        eps_theta = norm(e)                                                # |sin(psi - theta_d)|
+        eps_theta_dot = dot(e, e_dot) / eps_theta if eps_theta > 0.0 else 0.0
+        p_C = quat_rotate(q_NC, e)
+        d_C = quat_rotate(q_NC, add(e_dot, cone_roll_damping(u_r, omega_c, theta_d)))
     else:
         raise ValueError(f"pointing_law must be one of {POINTING_LAWS}, got {pointing_law!r}")
     return _tuple_new(GuidanceErrors, (
@@ -859,7 +976,9 @@ class ControllerParams:
     desired_distance_m : float
         d [m], > 0 (eq 35).
     desired_angle_rad : float
-        theta_d [rad] in [-pi, pi] (eq 36; signed for 'linear2d'; must be 0 for 'vector').
+        theta_d [rad] in [-pi, pi] (eq 36; signed for 'linear2d'; in [0, pi/2] for 'vector', where
+        theta_d != 0 selects the cone law :func:`pointing_error_cone` with
+        :func:`cone_roll_damping`; pi/2 is the configuration perpendicular of seed 000 IV.A.1).
     pointing_law : str
         'cosine' (eq 36/38/41), 'linear2d' (eq 52/57) or 'vector'.
     eps_r_dot_mode : str
@@ -920,9 +1039,9 @@ class ControllerParams:
             v = getattr(self, name)
             if v not in allowed:
                 raise ValueError(f"{name} must be one of {allowed}, got {v!r}")
-        if self.pointing_law == "vector" and self.desired_angle_rad != 0.0:
-            raise ValueError("desired_angle_rad must be 0 rad with pointing_law 'vector', "
-                             f"got {self.desired_angle_rad!r}")
+        if self.pointing_law == "vector" and not (0.0 <= self.desired_angle_rad <= 0.5 * pi):
+            raise ValueError("desired_angle_rad must be in [0, pi/2] rad with pointing_law "
+                             f"'vector' (a cone half-angle), got {self.desired_angle_rad!r}")
         if not (isinstance(self.seed, int) and not isinstance(self.seed, bool)):
             raise ValueError(f"seed must be an integer, got {self.seed!r}")
         a = self.coil_axis_C

@@ -134,6 +134,38 @@ static inline vec3 pointing_error_rate_vector(vec3 u_r, vec3 u_r_dot, vec3 m_hat
     return v3_add(v3_cross(v3_cross(omega_c, m_hat), u_r), v3_cross(m_hat, u_r_dot));
 }
 
+/* pointing_error_cone (theta_d != 0 of the vector law) */
+static inline vec3 pointing_error_cone(vec3 u_r, vec3 m_hat, double theta_d)
+{
+    vec3 w = pointing_error_vector(u_r, m_hat);
+    double s = v3_norm(w);
+    if (s == 0.0) return v3(0.0, 0.0, 0.0);
+    return v3_scale(cos(theta_d) - sin(theta_d) * v3_dot(m_hat, u_r) / s, w);
+}
+
+/* pointing_error_rate_cone */
+static inline vec3 pointing_error_rate_cone(vec3 u_r, vec3 u_r_dot, vec3 m_hat, vec3 omega_c,
+                                            double theta_d)
+{
+    vec3 w = pointing_error_vector(u_r, m_hat);
+    double s = v3_norm(w);
+    if (s == 0.0) return v3(0.0, 0.0, 0.0);
+    double c = v3_dot(m_hat, u_r);
+    vec3 w_dot = pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c);
+    double c_dot = -pointing_error_rate_cosine(u_r, u_r_dot, m_hat, omega_c);
+    double s_dot = v3_dot(w, w_dot) / s;
+    double st = sin(theta_d);
+    double k = cos(theta_d) - st * c / s;
+    double k_dot = -st * (c_dot * s - c * s_dot) / (s * s);
+    return v3_add(v3_scale(k, w_dot), v3_scale(k_dot, w));
+}
+
+/* cone_roll_damping */
+static inline vec3 cone_roll_damping(vec3 u_r, vec3 omega_c, double theta_d)
+{
+    return v3_scale(-sin(theta_d) * v3_dot(omega_c, u_r), u_r);
+}
+
 /* pointing_angle */
 static inline double pointing_angle(vec3 u_r, vec3 m_hat)
 {
@@ -231,13 +263,21 @@ static int guidance_errors(const sensed_t *s, vec3 coil_axis_C, double d, double
         p_C = v3_scale(eps_theta, k_C);
         d_C = v3_scale(eps_theta_dot, k_C);
     }
-    else {   /* LAW_VECTOR (theta_d == 0 by the parameter check) */
+    else if (theta_d == 0.0) {   /* LAW_VECTOR */
         vec3 e = pointing_error_vector(u_r, m_hat);
         vec3 e_dot = pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c);
         eps_theta = v3_norm(e);
         eps_theta_dot = eps_theta > 0.0 ? v3_dot(e, e_dot) / eps_theta : 0.0;
         p_C = quat_rotate(q_NC, e);
         d_C = quat_rotate(q_NC, e_dot);
+    }
+    else {   /* LAW_VECTOR, cone: 0 < theta_d <= pi/2 by the parameter check */
+        vec3 e = pointing_error_cone(u_r, m_hat, theta_d);
+        vec3 e_dot = pointing_error_rate_cone(u_r, u_r_dot, m_hat, omega_c, theta_d);
+        eps_theta = v3_norm(e);
+        eps_theta_dot = eps_theta > 0.0 ? v3_dot(e, e_dot) / eps_theta : 0.0;
+        p_C = quat_rotate(q_NC, e);
+        d_C = quat_rotate(q_NC, v3_add(e_dot, cone_roll_damping(u_r, omega_c, theta_d)));
     }
     out->r_norm = r_norm;
     out->u_r_N = u_r;
