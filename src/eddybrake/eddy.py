@@ -1,6 +1,7 @@
 """Magnetic Tensor Theory (MTT): eddy-current torque and force between the chaser's coil and the target.
 
-The physics of seed 000 section IV.A (eqs 2-11) and its appendix (eqs 72-82), and the Earth-field eddy
+The physics of seed 000 section IV.A (eqs 2-11, the configurations parallel and perpendicular of
+IV.A.1) and its appendix (eqs 72-82), and the Earth-field eddy
 torque of seed 001 eq (50).  Plain floats and the standard library only (this runs inside the FMUs).
 
 Frames
@@ -37,8 +38,8 @@ from math import pi, sin, sqrt
 
 from eddybrake.checks import (UNIT_NORM_TOL, finite_matrix3, finite_vector, nonzero_vector, symmetric3,
                               symmetric_psd, unit_quaternion)
-from eddybrake.coil import MU0
-from eddybrake.vec import Mat3, Quat, Vec3, cross, mat_t_vec, mat_vec, quat_rotate, quat_to_dcm
+from eddybrake.coil import MU0, loop_field_cyl
+from eddybrake.vec import Mat3, Quat, Vec3, cross, dot, mat_t_vec, mat_vec, quat_rotate, quat_to_dcm
 
 __all__ = [
     "MU0",
@@ -47,6 +48,8 @@ __all__ = [
     "eddy_torque", "eddy_force", "chaser_reactions",
     "eddy_interaction", "relative_rate_N", "earth_field_eddy_torque",
     "dipole_dipole_force",
+    "null_force_conditions", "sphere_null_force_residual", "perpendicular_sphere_torque_dipole",
+    "perpendicular_sphere_force_dipole", "perpendicular_parallel_field_ratio",
     "torque_ct_2d", "force_ct_2d", "force_tc_2d", "torque_tc_2d",
     "validate_tensor", "validate_mu_eff", "validate_vector", "validate_quaternion",
     "validate_jacobian", "validate_interaction_inputs",
@@ -443,6 +446,169 @@ def dipole_dipole_force(m_t: Vec3, m_c: Vec3, r: Vec3) -> Vec3:
     return (k * (tr * m_c[0] + cr * m_t[0] + s * rx),
             k * (tr * m_c[1] + cr * m_t[1] + s * ry),
             k * (tr * m_c[2] + cr * m_t[2] + s * rz))
+
+
+# --- configuration perpendicular (seed 000 sec. IV.A.1, eqs 10-11, Fig. 3) -----------------------
+# The coil moment m_c perpendicular to the line of sight r.  In the dipole field (eq 72) the field at
+# the target is then B = -mu0 m_c / (4 pi r^3): half the on-axis field of configuration parallel and
+# antiparallel to m_c.  The exact loop field in the loop's plane is along the axis too (B_rho = 0 at
+# z = 0 by symmetry), so the null-force geometry below holds for it as well (tests/test_eddy_perpendicular.py).
+
+def null_force_conditions(m_t: Vec3, m_c: Vec3, r: Vec3) -> tuple[float, float, float]:
+    """The three conditions of zero dipole force, seed 000 sec. IV.A.1 (after eq 10), as cosines.
+
+    .. math:: (\\hat m_c\\cdot\\hat r,\\; \\hat m_t\\cdot\\hat r,\\; \\hat m_t\\cdot\\hat m_c)
+
+    The force of eq (10) (:func:`dipole_dipole_force`) vanishes when all three are zero: the coil
+    moment perpendicular to r, the target moment perpendicular to r, and the two moments
+    perpendicular to each other.  For non-zero moments they are also necessary (eq 10's three
+    vectors then leave no cancellation; tests/test_eddy_perpendicular.py).
+
+    Parameters
+    ----------
+    m_t, m_c : Vec3
+        Target and coil moments [A m^2], non-zero.
+    r : Vec3
+        Target relative to the coil [m], non-zero.
+
+    Returns
+    -------
+    tuple of float
+        The three cosines [-], each in [-1, 1]; all 0 is the null-force configuration.
+    """
+    nt, nc, nr = sqrt(dot(m_t, m_t)), sqrt(dot(m_c, m_c)), sqrt(dot(r, r))
+    return dot(m_c, r) / (nc * nr), dot(m_t, r) / (nt * nr), dot(m_t, m_c) / (nt * nc)
+
+
+def sphere_null_force_residual(m_c: Vec3, r: Vec3, omega: Vec3) -> float:
+    """Fig. 3 of seed 000: the null-force condition of a spherical shell in configuration perpendicular.
+
+    .. math:: \\hat\\omega\\cdot(\\hat m_c\\times\\hat r)
+
+    With m_c perpendicular to r the dipole field at the target is along -m_c (eq 72), so the
+    sphere's moment :math:`\\vec m_t = \\frac{2\\pi}{3}\\sigma R^4 e\\,(\\vec\\omega\\times\\vec B)` (eq 11)
+    is perpendicular to m_c (third condition of :func:`null_force_conditions`) and
+    :math:`\\vec m_t\\cdot\\vec r \\propto \\vec\\omega\\cdot(\\vec m_c\\times\\vec r)`: the force is zero
+    exactly when the rate lies in the plane of m_c and r (this residual 0).  The torque is then
+    largest when omega is along r (perpendicular to B).
+
+    Parameters
+    ----------
+    m_c : Vec3
+        Coil moment [A m^2], perpendicular to r.
+    r : Vec3
+        Target relative to the coil [m].
+    omega : Vec3
+        Relative rate of the target (eq 17) [rad/s], non-zero.
+
+    Returns
+    -------
+    float
+        The cosine [-]; 0 is the configuration of Fig. 3.
+    """
+    n = cross(m_c, r)
+    return dot(omega, n) / sqrt(dot(omega, omega) * dot(n, n))
+
+
+def perpendicular_sphere_torque_dipole(k_M: float, m_c: Vec3, r: Vec3, omega: Vec3) -> Vec3:
+    """Torque on a spherical shell in configuration perpendicular, dipole field, seed 000 eqs (6), (11), (72).
+
+    .. math:: \\vec T_{ct} = -k_M \\Big(\\frac{\\mu_0}{4\\pi r^3}\\Big)^2
+        \\left(|\\vec m_c|^2\\vec\\omega - (\\vec\\omega\\cdot\\vec m_c)\\vec m_c\\right)
+
+    Eq (6) with the isotropic tensor of eq (11) (``k_M`` = its diagonal, times mu_eff) and the
+    field :math:`\\vec B = -\\mu_0\\vec m_c/(4\\pi r^3)` of eq (72) at a point where
+    :math:`\\vec m_c\\perp\\vec r`.  In configuration parallel the field is
+    :math:`2\\mu_0\\vec m_c/(4\\pi r^3)`, so for the same rate perpendicular to the field the
+    torque here is a quarter of it: the "magnetic field decreases to half" of sec. IV.A.1, and the
+    characteristic time (eq 78: proportional to 1/B^2) is *multiplied* by four (the paper writes
+    "divided by four").
+
+    Parameters
+    ----------
+    k_M : float
+        Effective tensor of the sphere, :math:`\\mu_{eff}\\frac{2\\pi}{3}\\sigma R^4 e` [S m^4].
+    m_c : Vec3
+        Coil moment [A m^2], perpendicular to r (not checked).
+    r : Vec3
+        Target relative to the coil [m].
+    omega : Vec3
+        Relative rate of the target (eq 17) [rad/s].
+
+    Returns
+    -------
+    Vec3
+        Torque on the target [N m].
+    """
+    r2 = dot(r, r)
+    g = MU0 / (4.0 * pi * r2 * sqrt(r2))
+    k = -k_M * g * g
+    wm = dot(omega, m_c)
+    mm = dot(m_c, m_c)
+    return (k * (mm * omega[0] - wm * m_c[0]), k * (mm * omega[1] - wm * m_c[1]),
+            k * (mm * omega[2] - wm * m_c[2]))
+
+
+def perpendicular_sphere_force_dipole(k_M: float, m_c: Vec3, r: Vec3, omega: Vec3) -> Vec3:
+    """Force on a spherical shell in configuration perpendicular, dipole model, seed 000 eqs (10), (11), (72).
+
+    .. math:: \\vec F_{ct} = -\\frac{3\\mu_0^2 k_M}{16\\pi^2 r^8}
+        \\big(\\vec\\omega\\cdot(\\vec m_c\\times\\vec r)\\big)\\,\\vec m_c
+
+    Eq (10) with :math:`\\vec m_c\\cdot\\vec r = 0` and the moment of eq (11) in the field of
+    eq (72), :math:`\\vec m_t = -k_M\\mu_0(\\vec\\omega\\times\\vec m_c)/(4\\pi r^3)`, which is
+    perpendicular to m_c: only the term :math:`(\\vec m_t\\cdot\\vec r)\\vec m_c` of eq (10) is
+    left.  Along the coil axis, zero in the configuration of Fig. 3
+    (:func:`sphere_null_force_residual`).
+
+    Parameters
+    ----------
+    k_M, m_c, r, omega
+        As :func:`perpendicular_sphere_torque_dipole`.
+
+    Returns
+    -------
+    Vec3
+        Force on the target [N].
+    """
+    r2 = dot(r, r)
+    k = -3.0 * MU0 * MU0 * k_M / (16.0 * pi * pi * r2 * r2 * r2 * r2) * dot(omega, cross(m_c, r))
+    return (k * m_c[0], k * m_c[1], k * m_c[2])
+
+
+def perpendicular_parallel_field_ratio(radius_m: float, distance_m: float,
+                                       model: str = "loop") -> float:
+    """|B| in configuration perpendicular over |B| in configuration parallel at the same distance.
+
+    .. math:: \\frac{|\\vec B(\\rho = d, z = 0)|}{|\\vec B(\\rho = 0, z = d)|}
+
+    seed 000 sec. IV.A.1: "the magnetic field decreases to half of the value with respect to
+    configuration (parallel)".  ``model="dipole"`` (eq 72) gives 1/2 at every distance;
+    ``model="loop"`` the exact circular loop (:func:`eddybrake.coil.loop_field_cyl`) of radius a
+    in its plane at rho = d against its axis at z = d, which tends to 1/2 as (a/d)^2.  The
+    squared ratio is that of the torques on a sphere for a rate perpendicular to the field, and
+    the inverse square that of the characteristic times (eq 78).
+
+    Parameters
+    ----------
+    radius_m : float
+        Coil radius a [m], > 0.
+    distance_m : float
+        Distance d of the target's centre from the coil's [m], > 0 and != a.
+    model : {"loop", "dipole"}
+
+    Returns
+    -------
+    float
+        The ratio [-].
+    """
+    if model == "dipole":
+        return 0.5
+    if model != "loop":
+        raise ValueError(f"model must be 'loop' or 'dipole', got {model!r}")
+    b_rho, b_z = loop_field_cyl(1.0, 1.0, radius_m, distance_m, 0.0)
+    a_rho, a_z = loop_field_cyl(1.0, 1.0, radius_m, 0.0, distance_m)
+    return sqrt(b_rho * b_rho + b_z * b_z) / sqrt(a_rho * a_rho + a_z * a_z)
 
 
 # --- 2D closed forms of the appendix (spherical shell, dipole coil field) -----------------------
