@@ -129,7 +129,8 @@ def coupled_parameters(case: dict) -> dict[str, list[tuple[str, float, str | Non
     chaser += [("mu_m3_s2", MU, "m3/s2", ""), ("internal_step_s", case["step_s"], "s", ""),
                ("coil_radius_m", COIL["radius_m"], "m", "baseline coil (seed 000 sec. II): a = 1.65 m, 500 turns, 115 A"),
                ("coil_turns", COIL["turns"], "1", ""), ("coil_current_A", COIL["current_A"], "A", "")]
-    chaser += [(n, x, "1", "coil axis along body x" if k == 0 else "") for k, (n, x) in enumerate(zip(vec3("coil_axis_C"), (1.0, 0.0, 0.0)))]
+    axis_C, axis_note = case.get("coil_axis_C", ((1.0, 0.0, 0.0), "coil axis along body x"))
+    chaser += [(n, x, "1", axis_note if k == 0 else "") for k, (n, x) in enumerate(zip(vec3("coil_axis_C"), axis_C))]
     chaser += [(n, x, "m", "coil at the chaser COG" if k == 0 else "") for k, (n, x) in enumerate(zip(vec3("coil_offset_C"), (0.0, 0.0, 0.0)))]
     chaser += [(n, x, "m", f"initial position: on the target's orbit, {case['distance_m']:g} m behind (along-track)" if k == 0 else "")
                for k, (n, x) in enumerate(zip(vec3("r0_CN_N"), r_c))]
@@ -140,7 +141,8 @@ def coupled_parameters(case: dict) -> dict[str, list[tuple[str, float, str | Non
                for k, (n, x) in enumerate(zip(vec3("omega0_CN_C"), w_c))]
     ctrl = [(f"tau_m{i + 1}", t, "s", case["tau_note"] if i == 0 else "") for i, t in enumerate(case["tau_m"])]
     ctrl += [("pointing_law", LAWS[case["law"]], None, "0 cosine (eqs 36, 38, 41), 1 linear 2D (eq 52), 2 vector (3D linear)"),
-             ("desired_distance_m", case["distance_m"], "m", "d"), ("desired_angle_rad", 0.0, "rad", "theta_d: configuration ||"),
+             ("desired_distance_m", case["distance_m"], "m", "d"), ("desired_angle_rad", case.get("desired_angle_rad", (0.0, "theta_d: configuration ||"))[0], "rad",
+              case.get("desired_angle_rad", (0.0, "theta_d: configuration ||"))[1]),
              ("delay_s", case["delay_s"], "s", "delay of the executed maneuvers (eq 47)"),
              ("chi_cm", case["chi_cm"], "1", "RMS inaccuracy (eqs 44-46)"), ("seed", 1, None, "random seed of chi"),
              ("d_th_m", case["d_th_m"], "m", "thruster lever arm for the torque Delta V (eq 42)")]
