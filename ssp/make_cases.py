@@ -159,16 +159,16 @@ CASES.update({k: dict(v, system="target") for k, v in SINGLE.items()})
 
 # --- configuration perpendicular (seed 000 sec. IV.A.1, Fig. 3): docs/perpendicular.md -------------
 # The Ariane-4 case with the coil axis perpendicular to the line of sight: body y of the chaser
-# (= -radial at the start, chaser_attitude), held there by the vector law at theta_d = pi/2 (the cone
-# law, guidance.pointing_error_cone, with the roll about the line of sight damped); the pointing
-# failure and warning bounds are on the angle from 90 deg.
+# (= -radial at the start, chaser_attitude), held there by the vector law at theta_d = pi/2 (the coil
+# pointed at guidance.desired_coil_axis: perpendicular to the line of sight, in the chaser's orbital
+# plane); the pointing failure and warning bounds are on the angle from 90 deg.
 CASES["ariane4_perp"] = dict(
     title="Ariane-4 H10 as ariane4 with the coil axis perpendicular to the line of sight (configuration "
           "perpendicular, seed 000 sec. IV.A.1)",
     base="ariane4", coil_axis_C=((0.0, 1.0, 0.0), "coil axis along body y: perpendicular to the line of sight "
                                  "(body x), along -radial at the start (configuration perpendicular)"),
-    desired_angle_rad=(math.pi / 2, "theta_d = pi/2: configuration perpendicular (vector law's cone, "
-                                    "roll about the line of sight damped)"),
+    desired_angle_rad=(math.pi / 2, "theta_d = pi/2: configuration perpendicular (vector law toward the "
+                                    "direction perpendicular to the line of sight in the orbital plane)"),
     stop_time_s=1.5e7,
     failure=[STOP_FAILURE[0], STOP_FAILURE[1],
              ("abs(controller.pointing_angle_deg - 90) > 30",

@@ -370,73 +370,75 @@ def test_vector_law_rejects_theta_d_off_its_cone_range_and_linear2d_rejects_axis
 
 @pytest.mark.parametrize("theta_d", [math.pi / 2, 0.4, 1e-3])
 @pytest.mark.parametrize("mode", g.EPS_R_DOT_MODES)
-def test_vector_law_cone_matches_numpy_rotation_truth(theta_d, mode):
-    """The vector law at a desired angle (pointing_error_cone, its rate, cone_roll_damping) against
-    an independent truth: scipy's rotation by e_hat * (psi - theta_d) puts m_hat at theta_d from
-    u_r (so e is the rotation to the cone, |e| = |sin(psi - theta_d)|); e_dot by central
-    differences of that construction along the instantaneous motion; the torque of eq (41) with
-    the roll term -sin(theta_d) (omega_c . u_r) u_r, which opposes the roll (power < 0)."""
+def test_vector_law_at_theta_d_matches_numpy_truth(theta_d, mode):
+    """The vector law at a desired angle: the coil pointed at m_d, the direction at theta_d from
+    u_r in the chaser's orbital plane, built here with numpy (m_d . u_r = cos theta_d,
+    m_d . h = 0, unit, on the side of h x u_r); e = m_hat x m_d; e_dot by central differences
+    along the instantaneous motion (r + r_dot t, the chaser turning at omega_c, h fixed); the
+    torque of eq (41) with p = e, q = e_dot."""
     rng = np.random.default_rng(RNG_SEED + 7)
     gains = g.nominal_gains(TAUS)
     R1, R2, R3, R4, R5 = gains
     for _ in range(40):
         s = small_rel_velocity(random_sensed(rng), rng)
-        axis = tuple(np.asarray(rng.normal(size=3)) / 1.0)
-        a = np.asarray(axis) / np.linalg.norm(axis)
+        a = rng.normal(size=3)
+        a /= np.linalg.norm(a)
         inertia = random_inertia(rng)
         err = g.guidance_errors(s, tuple(a), 10.0, theta_d, "vector", mode)
         tq = g.maneuvers(err, gains, 1402.0, 10.0, inertia)[2]
         R_C = rot(s.q_CN)
         r = np.subtract(s.r_TN_N, s.r_CN_N)
         rd = np.subtract(s.v_TN_N, s.v_CN_N)
+        h = np.cross(s.r_CN_N, s.v_CN_N)
         m = R_C @ a
         w = R_C @ np.asarray(s.omega_CN_C, float)
 
-        def cone_error(t):
-            rr = r + rd * t
-            uu = rr / np.linalg.norm(rr)
-            mm = Rotation.from_rotvec(w * t).apply(m)
-            psi = math.acos(np.clip(mm @ uu, -1.0, 1.0))
-            ax = np.cross(mm, uu) / np.linalg.norm(np.cross(mm, uu))
-            return math.sin(psi - theta_d) * ax, uu, mm, ax, psi
+        def m_d_at(t):
+            uu = (r + rd * t) / np.linalg.norm(r + rd * t)
+            hp = h - (h @ uu) * uu                      # h projected off u_r
+            p = np.cross(hp, uu) / np.linalg.norm(np.cross(hp, uu))
+            return math.cos(theta_d) * uu + math.sin(theta_d) * p, uu
 
-        e, u, _, ax, psi = cone_error(0.0)
-        on_cone = Rotation.from_rotvec((psi - theta_d) * ax).apply(m)
-        assert math.acos(np.clip(on_cone @ u, -1, 1)) == pytest.approx(theta_d, abs=1e-9)
+        md, u = m_d_at(0.0)
+        assert md @ u == pytest.approx(math.cos(theta_d), abs=1e-12)
+        p_part = md - math.cos(theta_d) * u          # sin(theta_d) p: perpendicular to h and u_r
+        assert p_part @ h == pytest.approx(0.0, abs=1e-12 * np.linalg.norm(h))
+        assert np.linalg.norm(md) == pytest.approx(1.0, abs=1e-14)
+        assert np.cross(h, u) @ md >= 0.0
+
+        def e_at(t):
+            return np.cross(Rotation.from_rotvec(w * t).apply(m), m_d_at(t)[0])
         dt = 1e-5
-        e_dot = (cone_error(dt)[0] - cone_error(-dt)[0]) / (2 * dt)
-        e_N = R_C @ np.asarray(err.p_C)
-        np.testing.assert_allclose(e_N, e, atol=1e-12)
-        assert err.eps_theta == pytest.approx(abs(math.sin(psi - theta_d)), abs=1e-12)
-        np.testing.assert_allclose(g.pointing_error_rate_cone(
-            tuple(u), tuple((rd - (u @ rd) * u) / np.linalg.norm(r)), tuple(m), tuple(w), theta_d),
-            e_dot, atol=1e-6 * (1 + np.linalg.norm(e_dot)))
-        roll = -math.sin(theta_d) * (w @ u) * u
-        np.testing.assert_allclose(R_C @ np.asarray(err.d_C), e_dot + roll,
-                                   atol=1e-6 * (1 + np.linalg.norm(e_dot)))
-        T = np.asarray(inertia) @ (R_C.T @ (R4 * e + R5 * (e_dot + roll)))
+        e, e_dot = e_at(0.0), (e_at(dt) - e_at(-dt)) / (2 * dt)
+        np.testing.assert_allclose(R_C @ np.asarray(err.p_C), e, atol=1e-12)
+        np.testing.assert_allclose(R_C @ np.asarray(err.d_C), e_dot, atol=1e-6 * (1 + np.linalg.norm(e_dot)))
+        assert err.eps_theta == pytest.approx(np.linalg.norm(e), abs=1e-13)
+        assert err.pointing_angle == pytest.approx(math.acos(np.clip(m @ u, -1, 1)), abs=1e-7)
+        T = np.asarray(inertia) @ (R_C.T @ (R4 * e + R5 * e_dot))
         np.testing.assert_allclose(tq, T, atol=1e-6 * np.linalg.norm(T) + 1e-9)
-        # the roll term alone against a roll about u_r: negative power for a positive definite I
-        T_roll = np.asarray(inertia) @ (R_C.T @ (R5 * roll))
-        assert (R_C @ T_roll) @ ((w @ u) * u) <= 0.0
+        m_d, m_d_dot = g.desired_coil_axis(tuple(u), tuple((rd - (u @ rd) * u) / np.linalg.norm(r)),
+                                           s.r_CN_N, s.v_CN_N, theta_d)
+        np.testing.assert_allclose(m_d, md, atol=1e-13)
+        np.testing.assert_allclose(m_d_dot, (m_d_at(dt)[0] - m_d_at(-dt)[0]) / (2 * dt), atol=1e-8)
 
 
-def test_vector_law_cone_zero_on_cone_and_equals_vector_law_near_zero():
-    """On the cone the error vanishes; at theta_d -> 0 the cone error tends to m_hat x u_r (the
-    vector law at 0) as cos(theta_d), linearly in theta_d."""
-    u = (1.0, 0.0, 0.0)
-    for td in (0.4, math.pi / 2):
-        m = (math.cos(td), math.sin(td), 0.0)
-        assert max(abs(x) for x in g.pointing_error_cone(u, m, td)) < 1e-15
-    m = (math.cos(0.3), 0.0, math.sin(0.3))
-    w = g.pointing_error_vector(u, m)
-    for td in (1e-4, 1e-6):
-        e = g.pointing_error_cone(u, m, td)
-        dev = max(abs(a - b) for a, b in zip(e, w))
-        assert dev == pytest.approx(td * math.cos(0.3), rel=1e-3)   # sin(psi - td) - sin(psi)
-    # m_hat along u_r: the axis is undefined, the cone law gives 0 (documented)
-    assert g.pointing_error_cone(u, u, math.pi / 2) == (0.0, 0.0, 0.0)
-    assert g.pointing_error_rate_cone(u, (0.0, 0.1, 0.0), u, (0.0, 0.0, 0.2), 0.5) == (0.0, 0.0, 0.0)
+def test_vector_law_at_theta_d_zero_on_target_and_degenerate_axis():
+    """Along-track line of sight in an equatorial orbit: m_d = -radial at pi/2, zero error there
+    and zero torque; a line of sight along the orbit normal has no such direction: ValueError."""
+    r_c, v_c = (7.0e6, 0.0, 0.0), (0.0, 7.5e3, 0.0)
+    u = (0.0, 1.0, 0.0)
+    m_d, _ = g.desired_coil_axis(u, (0.0, 0.0, 0.0), r_c, v_c, math.pi / 2)
+    np.testing.assert_allclose(m_d, (-1.0, 0.0, 0.0), atol=1e-16)
+    m_d, _ = g.desired_coil_axis(u, (0.0, 0.0, 0.0), r_c, v_c, 0.3)
+    np.testing.assert_allclose(m_d, (-math.sin(0.3), math.cos(0.3), 0.0), atol=1e-16)
+    # chaser body axes = N, coil along -x of N: on target, no torque
+    s = Sensed((7.0e6, 10.0, 0.0), v_c, r_c, v_c, (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+               (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    err = g.guidance_errors(s, (-1.0, 0.0, 0.0), 10.0, math.pi / 2, "vector")
+    assert err.eps_theta < 1e-16 and err.pointing_angle == pytest.approx(math.pi / 2)   # cos(pi/2)
+    with pytest.raises(ValueError, match="line of sight off the chaser's orbit normal"):
+        g.guidance_errors(s._replace(r_TN_N=(7.0e6, 0.0, 10.0)), (-1.0, 0.0, 0.0), 10.0,
+                          math.pi / 2, "vector")
 
 
 def test_cosine_law_is_quadratic_in_pointing_angle():

@@ -11,8 +11,8 @@ Layers (all plain floats, stdlib only - this module runs inside the controller F
 * pure kernels, one equation each: :func:`distance_error` (35), :func:`distance_error_rate`
   (37), :func:`pointing_error_cosine` (36), :func:`pointing_error_rate_cosine` (38),
   :func:`pointing_error_linear2d` (52), :func:`pointing_error_vector` (3D generalisation of 52),
-  :func:`pointing_error_cone` / :func:`pointing_error_rate_cone` / :func:`cone_roll_damping` (the
-  vector law at a desired angle theta_d of eq 36, e.g. configuration perpendicular),
+  :func:`desired_coil_axis` (the vector law's target direction at a desired angle theta_d of
+  eq 36, e.g. configuration perpendicular),
   :func:`force_mc1` (39), :func:`force_mc2` (40), :func:`torque_mc1` (41), :func:`draw_chi` (46),
   :func:`inaccurate_gains` (44), :func:`inaccurate_maneuvers` (47), :func:`delta_v` (42);
 * :func:`guidance_errors` - all control variables of one sensed state (eqs 34-38, 17, 52);
@@ -48,8 +48,7 @@ __all__ = [
     "Sensed", "GuidanceErrors", "StepOutput", "ControllerParams", "Controller", "DelayLine",
     "distance_error", "distance_error_rate", "pointing_error_cosine",
     "pointing_error_rate_cosine", "pointing_error_linear2d", "pointing_error_rate_linear2d",
-    "pointing_error_vector", "pointing_error_rate_vector", "pointing_error_cone",
-    "pointing_error_rate_cone", "cone_roll_damping", "pointing_angle",
+    "pointing_error_vector", "pointing_error_rate_vector", "desired_coil_axis", "pointing_angle",
     "relative_attitude_angle", "force_mc1", "force_mc2", "torque_mc1", "draw_chi",
     "guidance_errors", "maneuvers", "nominal_gains", "inaccurate_gains", "inaccurate_maneuvers",
     "hold_average", "delta_v",
@@ -340,108 +339,57 @@ def pointing_error_rate_vector(u_r: Vec3, u_r_dot: Vec3, m_hat: Vec3, omega_c: V
     return add(cross(cross(omega_c, m_hat), u_r), cross(m_hat, u_r_dot))
 
 
-def pointing_error_cone(u_r: Vec3, m_hat: Vec3, theta_d: float) -> Vec3:
-    """3D vector pointing error to the cone of half-angle theta_d about the line of sight.
+def desired_coil_axis(u_r: Vec3, u_r_dot: Vec3, r_c: Vec3, v_c: Vec3,
+                      theta_d: float) -> tuple[Vec3, Vec3]:
+    """Desired coil axis at the angle theta_d from the line of sight, and its rate.
 
-    .. math:: \\vec e = \\sin(\\psi - \\theta_d)\\,\\hat w
-        = \\Big(\\cos\\theta_d - \\sin\\theta_d\\,\\frac{c}{s}\\Big)\\vec w, \\quad
-        \\vec w = \\hat m_c\\times\\vec u_r,\\; s = |\\vec w| = \\sin\\psi,\\;
-        c = \\hat m_c\\cdot\\vec u_r = \\cos\\psi
+    .. math::
+        \\hat m_d = \\cos\\theta_d\\,\\vec u_r + \\sin\\theta_d\\,\\hat p, \\quad
+        \\hat p = \\frac{\\vec h\\times\\vec u_r}{|\\vec h\\times\\vec u_r|}, \\quad
+        \\vec h = \\vec r_c\\times\\vec v_c, \\\\
+        \\dot{\\hat m}_d = \\cos\\theta_d\\,\\dot{\\vec u}_r + \\sin\\theta_d\\,\\dot{\\hat p}, \\quad
+        \\dot{\\hat p} = \\frac{\\dot{\\vec q} - (\\hat p\\cdot\\dot{\\vec q})\\hat p}{|\\vec q|}, \\quad
+        \\vec q = \\vec h\\times\\vec u_r,\\; \\dot{\\vec q} = \\vec h\\times\\dot{\\vec u}_r
 
-    The rotation (axis :math:`\\hat w`, angle :math:`\\psi - \\theta_d`) that takes m_hat to
-    the nearest direction at the desired angle theta_d from u_r: the vector law
-    (:func:`pointing_error_vector`) generalised to seed 000's desired angle of eq (36); theta_d =
-    pi/2 is the configuration (perpendicular) of seed 000 sec. IV.A.1.  Not in seed 000.  Where
-    ``s = 0`` (m_hat along u_r, the axis undefined) it returns 0.
-
-    Parameters
-    ----------
-    u_r, m_hat : Vec3
-        Unit line of sight and unit coil axis, same frame.
-    theta_d : float
-        Desired angle between m_hat and u_r [rad], 0 <= theta_d <= pi/2.
-
-    Returns
-    -------
-    Vec3
-        :math:`\\vec e` [-], same frame; :math:`|\\vec e| = |\\sin(\\psi - \\theta_d)|`.
-    """
-    w = pointing_error_vector(u_r, m_hat)
-    s = norm(w)
-    if s == 0.0:
-        return (0.0, 0.0, 0.0)
-    return scale(cos(theta_d) - sin(theta_d) * dot(m_hat, u_r) / s, w)
-
-
-def pointing_error_rate_cone(u_r: Vec3, u_r_dot: Vec3, m_hat: Vec3, omega_c: Vec3,
-                             theta_d: float) -> Vec3:
-    """Exact inertial time derivative of :func:`pointing_error_cone`.
-
-    .. math:: \\dot{\\vec e} = k\\,\\dot{\\vec w} + \\dot k\\,\\vec w, \\quad
-        k = \\cos\\theta_d - \\sin\\theta_d\\,\\frac{c}{s}, \\quad
-        \\dot k = -\\sin\\theta_d\\,\\frac{\\dot c\\,s - c\\,\\dot s}{s^2}, \\quad
-        \\dot s = \\frac{\\vec w\\cdot\\dot{\\vec w}}{s}
-
-    with :math:`\\dot{\\vec w}` of :func:`pointing_error_rate_vector` and
-    :math:`\\dot c = -\\dot\\epsilon_\\theta` of eq (38) (:func:`pointing_error_rate_cosine`).
-    0 where ``s = 0``.
+    The desired angle of eq (36) fixes the coil axis only up to a turn about u_r; this picks the
+    direction of the cone in the chaser's orbital plane (``p`` perpendicular to the orbit normal
+    ``h`` and to u_r: for an along-track line of sight, -radial), so the vector law points the
+    coil at a direction and holds all of its attitude but the turn about the coil axis, as at
+    theta_d = 0 (where ``m_d = u_r``).  theta_d = pi/2 is the configuration perpendicular of seed
+    000 sec. IV.A.1.  Not in seed 000.  ``h`` is taken constant in the rate (it moves only with the
+    thrust and the perturbations of the chaser's orbit, orders of magnitude slower than u_r).
 
     Parameters
     ----------
     u_r, u_r_dot : Vec3
-        Unit line of sight and its derivative [1/s], N frame.
-    m_hat : Vec3
-        Unit coil axis in N.
-    omega_c : Vec3
-        Chaser inertial angular velocity in N [rad/s].
+        Unit line of sight and its rate [1/s], N.
+    r_c, v_c : Vec3
+        Chaser position [m] and velocity [m/s], N (their cross product: the orbit normal).
     theta_d : float
-        Desired angle [rad], 0 <= theta_d <= pi/2.
+        Desired angle between coil axis and line of sight [rad], 0 <= theta_d <= pi/2.
 
     Returns
     -------
-    Vec3
-        :math:`\\dot{\\vec e}` [1/s] in N.
+    (Vec3, Vec3)
+        ``(m_d, m_d_dot)``: unit desired axis [-] and its rate [1/s], N.
+
+    Raises
+    ------
+    ValueError
+        If the line of sight is along the chaser's orbit normal (no such plane).
     """
-    w = pointing_error_vector(u_r, m_hat)
-    s = norm(w)
-    if s == 0.0:
-        return (0.0, 0.0, 0.0)
-    c = dot(m_hat, u_r)
-    w_dot = pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c)
-    c_dot = -pointing_error_rate_cosine(u_r, u_r_dot, m_hat, omega_c)
-    s_dot = dot(w, w_dot) / s
-    st = sin(theta_d)
-    k = cos(theta_d) - st * c / s
-    k_dot = -st * (c_dot * s - c * s_dot) / (s * s)
-    return add(scale(k, w_dot), scale(k_dot, w))
-
-
-def cone_roll_damping(u_r: Vec3, omega_c: Vec3, theta_d: float) -> Vec3:
-    """Derivative term against the chaser's roll about the line of sight, for theta_d != 0.
-
-    .. math:: \\vec q_{roll} = -\\sin\\theta_d\\,(\\vec\\omega_c\\cdot\\vec u_r)\\,\\vec u_r
-
-    A roll about u_r moves a coil axis at theta_d from u_r around the cone at
-    :math:`\\sin\\theta_d\\,\\vec\\omega_c\\cdot\\vec u_r`, and so the field at the target; the eddy
-    reaction (eq 9) drives it (:math:`\\vec T_{tc}\\cdot\\vec u_r = -\\vec T_{ct}\\cdot\\vec u_r \\ne 0`
-    when the field is not along u_r).  Added to the derivative vector of the cone law
-    (:func:`torque_mc1`: a torque :math:`-\\mathbf I_c R_{m5}\\sin\\theta_d(\\vec\\omega_c\\cdot\\vec u_r)\\vec u_r`
-    for a diagonal inertia with u_r on an axis), it damps that roll; it vanishes at theta_d = 0,
-    where a roll about u_r turns the coil about its own axis and changes nothing.  Not in seed 000.
-
-    Parameters
-    ----------
-    u_r, omega_c : Vec3
-        Unit line of sight and chaser inertial rate [rad/s], same frame.
-    theta_d : float
-        Desired angle [rad], 0 <= theta_d <= pi/2.
-
-    Returns
-    -------
-    Vec3
-        [1/s], same frame.
-    """
-    return scale(-sin(theta_d) * dot(omega_c, u_r), u_r)
+    h = cross(r_c, v_c)
+    q = cross(h, u_r)
+    qn = norm(q)
+    if qn == 0.0:
+        raise ValueError("pointing_law 'vector' with desired_angle_rad != 0 needs a line of sight "
+                         f"off the chaser's orbit normal, got u_r = {u_r}")
+    inv_q = 1.0 / qn
+    p = scale(inv_q, q)
+    q_dot = cross(h, u_r_dot)
+    p_dot = scale(inv_q, sub(q_dot, scale(dot(p, q_dot), p)))
+    c, sd = cos(theta_d), sin(theta_d)
+    return add(scale(c, u_r), scale(sd, p)), add(scale(c, u_r_dot), scale(sd, p_dot))
 
 
 def pointing_angle(u_r: Vec3, m_hat: Vec3) -> float:
@@ -625,9 +573,9 @@ def guidance_errors(s: Sensed, coil_axis_C: Vec3, d: float, theta_d: float = 0.0
       \\dot\\epsilon_\\theta R_{m5})\\vec k` as in eq (57);
     * ``"vector"``: :math:`\\vec e = \\hat m_c\\times\\vec u_r`, :math:`\\dot{\\vec e}`;
       scalar outputs ``eps_theta = |e| = sin psi`` and ``eps_theta_dot = d|e|/dt``; with
-      ``0 < theta_d <= pi/2`` the cone law :math:`\\vec e` = :func:`pointing_error_cone`,
-      :math:`\\dot{\\vec e}` = :func:`pointing_error_rate_cone`, the derivative vector
-      :math:`\\dot{\\vec e}` + :func:`cone_roll_damping`, ``eps_theta = |sin(psi - theta_d)|``.
+      ``0 < theta_d <= pi/2`` the same law toward :math:`\\hat m_d` of :func:`desired_coil_axis`
+      instead of u_r: :math:`\\vec e = \\hat m_c\\times\\hat m_d`, ``eps_theta`` = sin of the
+      angle between them.
 
     Parameters
     ----------
@@ -682,16 +630,17 @@ def guidance_errors(s: Sensed, coil_axis_C: Vec3, d: float, theta_d: float = 0.0
         eps_theta_dot = dot(e, e_dot) / eps_theta if eps_theta > 0.0 else 0.0   # d|e|/dt
         p_C = quat_rotate(q_NC, e)
         d_C = quat_rotate(q_NC, e_dot)
-    elif pointing_law == "vector":                                         # cone, 0 < theta_d <= pi/2
+    elif pointing_law == "vector":                     # at theta_d: toward m_d, 0 < theta_d <= pi/2
         if not (0.0 < theta_d <= 0.5 * pi):
             raise ValueError("desired_angle_rad must be in [0, pi/2] rad with pointing_law "
                              f"'vector' (a cone half-angle), got {theta_d}")
-        e = pointing_error_cone(u_r, m_hat, theta_d)
-        e_dot = pointing_error_rate_cone(u_r, u_r_dot, m_hat, omega_c, theta_d)
-        eps_theta = norm(e)                                                # |sin(psi - theta_d)|
+        m_d, m_d_dot = desired_coil_axis(u_r, u_r_dot, r_c, v_c, theta_d)
+        e = pointing_error_vector(m_d, m_hat)                              # m_hat x m_d
+        e_dot = pointing_error_rate_vector(m_d, m_d_dot, m_hat, omega_c)
+        eps_theta = norm(e)                                                # sin angle(m_hat, m_d)
         eps_theta_dot = dot(e, e_dot) / eps_theta if eps_theta > 0.0 else 0.0
         p_C = quat_rotate(q_NC, e)
-        d_C = quat_rotate(q_NC, add(e_dot, cone_roll_damping(u_r, omega_c, theta_d)))
+        d_C = quat_rotate(q_NC, e_dot)
     else:
         raise ValueError(f"pointing_law must be one of {POINTING_LAWS}, got {pointing_law!r}")
     return _tuple_new(GuidanceErrors, (
@@ -977,8 +926,8 @@ class ControllerParams:
         d [m], > 0 (eq 35).
     desired_angle_rad : float
         theta_d [rad] in [-pi, pi] (eq 36; signed for 'linear2d'; in [0, pi/2] for 'vector', where
-        theta_d != 0 selects the cone law :func:`pointing_error_cone` with
-        :func:`cone_roll_damping`; pi/2 is the configuration perpendicular of seed 000 IV.A.1).
+        theta_d != 0 points the coil at :func:`desired_coil_axis`, in the chaser's orbital plane;
+        pi/2 is the configuration perpendicular of seed 000 IV.A.1).
     pointing_law : str
         'cosine' (eq 36/38/41), 'linear2d' (eq 52/57) or 'vector'.
     eps_r_dot_mode : str

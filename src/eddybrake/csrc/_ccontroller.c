@@ -40,6 +40,7 @@ enum {
     ST_DIVISION = 6,        /* a zero divisor, where Python raises ZeroDivisionError */
     ST_SAMPLE_ORDER = 7,    /* DelayLine.push: t not after the last sample */
     ST_RELEASED = 8,        /* DelayLine.pieces: interval starts before the released horizon */
+    ST_VECTOR_AXIS = 9,     /* vector law at theta_d != 0: line of sight on the chaser's orbit normal */
 };
 
 /* ------------------------------------------------------------------------------------------
@@ -134,36 +135,22 @@ static inline vec3 pointing_error_rate_vector(vec3 u_r, vec3 u_r_dot, vec3 m_hat
     return v3_add(v3_cross(v3_cross(omega_c, m_hat), u_r), v3_cross(m_hat, u_r_dot));
 }
 
-/* pointing_error_cone (theta_d != 0 of the vector law) */
-static inline vec3 pointing_error_cone(vec3 u_r, vec3 m_hat, double theta_d)
+/* desired_coil_axis (the vector law at theta_d != 0): ST_VECTOR_AXIS where the reference raises */
+static inline int desired_coil_axis(vec3 u_r, vec3 u_r_dot, vec3 r_c, vec3 v_c, double theta_d,
+                                    vec3 *m_d, vec3 *m_d_dot)
 {
-    vec3 w = pointing_error_vector(u_r, m_hat);
-    double s = v3_norm(w);
-    if (s == 0.0) return v3(0.0, 0.0, 0.0);
-    return v3_scale(cos(theta_d) - sin(theta_d) * v3_dot(m_hat, u_r) / s, w);
-}
-
-/* pointing_error_rate_cone */
-static inline vec3 pointing_error_rate_cone(vec3 u_r, vec3 u_r_dot, vec3 m_hat, vec3 omega_c,
-                                            double theta_d)
-{
-    vec3 w = pointing_error_vector(u_r, m_hat);
-    double s = v3_norm(w);
-    if (s == 0.0) return v3(0.0, 0.0, 0.0);
-    double c = v3_dot(m_hat, u_r);
-    vec3 w_dot = pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c);
-    double c_dot = -pointing_error_rate_cosine(u_r, u_r_dot, m_hat, omega_c);
-    double s_dot = v3_dot(w, w_dot) / s;
-    double st = sin(theta_d);
-    double k = cos(theta_d) - st * c / s;
-    double k_dot = -st * (c_dot * s - c * s_dot) / (s * s);
-    return v3_add(v3_scale(k, w_dot), v3_scale(k_dot, w));
-}
-
-/* cone_roll_damping */
-static inline vec3 cone_roll_damping(vec3 u_r, vec3 omega_c, double theta_d)
-{
-    return v3_scale(-sin(theta_d) * v3_dot(omega_c, u_r), u_r);
+    vec3 h = v3_cross(r_c, v_c);
+    vec3 q = v3_cross(h, u_r);
+    double qn = v3_norm(q);
+    if (qn == 0.0) return ST_VECTOR_AXIS;
+    double inv_q = 1.0 / qn;
+    vec3 p = v3_scale(inv_q, q);
+    vec3 q_dot = v3_cross(h, u_r_dot);
+    vec3 p_dot = v3_scale(inv_q, v3_sub(q_dot, v3_scale(v3_dot(p, q_dot), p)));
+    double c = cos(theta_d), sd = sin(theta_d);
+    *m_d = v3_add(v3_scale(c, u_r), v3_scale(sd, p));
+    *m_d_dot = v3_add(v3_scale(c, u_r_dot), v3_scale(sd, p_dot));
+    return ST_OK;
 }
 
 /* pointing_angle */
@@ -271,13 +258,16 @@ static int guidance_errors(const sensed_t *s, vec3 coil_axis_C, double d, double
         p_C = quat_rotate(q_NC, e);
         d_C = quat_rotate(q_NC, e_dot);
     }
-    else {   /* LAW_VECTOR, cone: 0 < theta_d <= pi/2 by the parameter check */
-        vec3 e = pointing_error_cone(u_r, m_hat, theta_d);
-        vec3 e_dot = pointing_error_rate_cone(u_r, u_r_dot, m_hat, omega_c, theta_d);
+    else {   /* LAW_VECTOR toward m_d: 0 < theta_d <= pi/2 by the parameter check */
+        vec3 m_d, m_d_dot;
+        status = desired_coil_axis(u_r, u_r_dot, s->r_CN_N, s->v_CN_N, theta_d, &m_d, &m_d_dot);
+        if (status) return status;
+        vec3 e = pointing_error_vector(m_d, m_hat);
+        vec3 e_dot = pointing_error_rate_vector(m_d, m_d_dot, m_hat, omega_c);
         eps_theta = v3_norm(e);
         eps_theta_dot = eps_theta > 0.0 ? v3_dot(e, e_dot) / eps_theta : 0.0;
         p_C = quat_rotate(q_NC, e);
-        d_C = quat_rotate(q_NC, v3_add(e_dot, cone_roll_damping(u_r, omega_c, theta_d)));
+        d_C = quat_rotate(q_NC, e_dot);
     }
     out->r_norm = r_norm;
     out->u_r_N = u_r;
