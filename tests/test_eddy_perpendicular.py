@@ -242,3 +242,44 @@ def test_chaser_is_torqued_about_the_line_of_sight():
 def test_bad_input():
     with pytest.raises(ValueError):
         perpendicular_parallel_field_ratio(-1.0, 10.0)
+
+
+# --- the case: ssp/ariane4_perp ---------------------------------------------------------------
+
+def test_case_ariane4_perp_short_run_stays_controlled(tmp_path):
+    """ssp/ariane4_perp (built by make ssp) for 2000 s: exit 0; the coil axis stays within 1 deg of
+    perpendicular to the line of sight and within 1 deg of the chaser's orbital plane; the
+    distance within 1 %; the target slows down (|omega| decreasing); the parameters of the case
+    (coil along body y) are those the run used."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    ssp = root / "ssp" / "ariane4_perp.ssp"
+    if not ssp.exists():
+        pytest.skip("ssp/ariane4_perp.ssp not built (make ssp)")
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, str(root / "orchestrator" / "run.py"), str(ssp), "--stop-time",
+                           "2000", "--output-interval", "10", "--output-dir", str(out), "--no-report",
+                           "--no-plots", "--quiet"], cwd=root, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    sys.path.insert(0, str(root / "orchestrator"))
+    from results_csv import read_columns
+    c = read_columns(out / "results.csv")
+    axis = np.stack([c[f"chaser.coil_axis_N.{k}"] for k in "xyz"], 1)
+    r = np.stack([c[f"target.r_TN_N.{k}"] - c[f"chaser.r_CN_N.{k}"] for k in "xyz"], 1)
+    u = r / np.linalg.norm(r, axis=1)[:, None]
+    h = np.cross(np.stack([c[f"chaser.r_CN_N.{k}"] for k in "xyz"], 1),
+                 np.stack([c[f"chaser.v_CN_N.{k}"] for k in "xyz"], 1))
+    h /= np.linalg.norm(h, axis=1)[:, None]
+    psi = np.degrees(np.arccos(np.clip(np.sum(axis * u, 1), -1, 1)))
+    assert np.max(np.abs(psi - 90.0)) < 1.0
+    # the controller's output is the angle it sensed at the start of the step (Gauss-Seidel order
+    # controller, target, chaser), the recorded bodies are at its end: equal within a step's turn
+    np.testing.assert_allclose(c["controller.pointing_angle_deg"], psi, atol=5e-3)
+    assert np.max(np.degrees(np.abs(np.arcsin(np.sum(axis * h, 1))))) < 1.0
+    assert np.max(np.abs(c["controller.eps_r"])) < 0.01
+    w = c["target.omega_norm_deg_s"]
+    assert w[-1] < w[0] - 0.01
+    assert [c[f"chaser.coil_axis_out_C.{k}"][0] for k in "xyz"] == [0.0, 1.0, 0.0]   # body y
