@@ -9,7 +9,8 @@ loop as python-control discrete-time objects for each 1-DOF loop:
 
 * **distance** (eq 39): :math:`\\ddot\\epsilon_r = -\\epsilon_r/\\tau_{m1}^2 - \\dot\\epsilon_r/\\tau_{m2}`;
 * **pointing, linear law** (eqs 41, 52, 57): :math:`\\ddot\\epsilon_\\theta = -\\epsilon_\\theta/\\tau_{m4}^2
-  - \\dot\\epsilon_\\theta/\\tau_{m5}` (the vector law of the stable cases is the same loop per axis);
+  - \\dot\\epsilon_\\theta/\\tau_{m5}` (the vector law of the stable cases is the same loop per axis,
+  also at theta_d != 0: toward guidance.desired_coil_axis the error m_c x m_d linearises the same);
 * **pointing, cosine law** (eqs 36, 38, 41) linearised at a pointing angle psi: stiffness
   :math:`(\\sin^2\\psi + (1-\\cos\\psi)\\cos\\psi)/\\tau_{m4}^2`, damping :math:`\\sin^2\\psi/\\tau_{m5}`
   (the torque axis :math:`\\hat m_c\\times\\vec u_r` carries a sin psi; SEED-NOTES fact 2 and 4).

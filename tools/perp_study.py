@@ -25,6 +25,7 @@ import argparse
 import datetime as dt
 import json
 import math
+import re
 import subprocess
 import sys
 import time
@@ -80,9 +81,9 @@ def null_force_values() -> dict:
     Bp, Lp = coil.loop_field_and_jacobian(COIL["turns"], COIL["current_A"], COIL["radius_m"], (0, 0, 0),
                                           (0.0, 1.0, 0.0), r)
     f_par = np.linalg.norm(eddy.eddy_force(M, w_out, Bp, Lp))
-    return {"fig3.force_null_rate_N": float(f_null), "fig3.force_out_of_plane_rate_N": float(f_out),
-            "fig3.force_out_of_plane_rate_dipole_N": float(f_out_dip),
-            "fig3.force_parallel_same_rate_N": float(f_par)}
+    return {"fig3.force_null_rate_mn": float(f_null) * 1e3, "fig3.force_out_of_plane_rate_mn": float(f_out) * 1e3,
+            "fig3.force_out_of_plane_rate_dipole_mn": float(f_out_dip) * 1e3,
+            "fig3.force_parallel_same_rate_mn": float(f_par) * 1e3}
 
 
 def run_case(case: str, out: Path, horizon: float | None) -> Path:
@@ -127,10 +128,10 @@ def run_values(case: str, out: Path) -> tuple[dict, dict]:
         f"{tag}.dv_m_s": float(s["delta_v_m_s"]),
         f"{tag}.omega_final_deg_s": float(s["omega_target_final_deg_s"]),
         f"{tag}.omega_rate_day1_deg_s_per_day": float(slope),
-        f"{tag}.mean_torque_day1_mN_m": float(np.mean(_mag(c, "target.T_eddy_T")[first]) * 1e3),
-        f"{tag}.mean_force_mN": float(np.mean(_mag(c, "target.F_eddy_N")) * 1e3),
-        f"{tag}.mean_F1_mN": float(np.mean(_mag(c, "controller.F1_N")) * 1e3),
-        f"{tag}.mean_F2_mN": float(np.mean(_mag(c, "controller.F2_N")) * 1e3),
+        f"{tag}.mean_torque_day1_mn_m": float(np.mean(_mag(c, "target.T_eddy_T")[first]) * 1e3),
+        f"{tag}.mean_force_mn": float(np.mean(_mag(c, "target.F_eddy_N")) * 1e3),
+        f"{tag}.mean_f1_mn": float(np.mean(_mag(c, "controller.F1_N")) * 1e3),
+        f"{tag}.mean_f2_mn": float(np.mean(_mag(c, "controller.F2_N")) * 1e3),
         f"{tag}.max_pointing_dev_deg": float(np.max(np.abs(psi[after] - target_psi))),
         f"{tag}.max_coil_out_of_plane_deg": float(np.degrees(np.max(np.abs(np.arcsin(
             np.clip(np.sum(axis * h, 1), -1, 1)))[after]))),
@@ -222,10 +223,14 @@ def main(argv=None) -> int:
         else:
             values["time_ratio_perp_par"] = None
         values["dv_ratio_perp_par"] = values["perp.dv_m_s"] / values["par.dv_m_s"]
+        t_par = series["par"]["t_d"][-1]                  # where ariane4 stopped (its goal)
+        sp = series["perp"]
+        values["perp.omega_at_par_end_deg_s"] = float(np.interp(t_par, sp["t_d"], sp["omega"]))
+        values["perp.dv_at_par_end_m_s"] = float(np.interp(t_par, sp["t_d"], sp["dv"]))
         values["day1_rate_ratio_perp_par"] = (values["perp.omega_rate_day1_deg_s_per_day"]
                                               / values["par.omega_rate_day1_deg_s_per_day"])
-        values["day1_torque_ratio_perp_par"] = (values["perp.mean_torque_day1_mN_m"]
-                                                / values["par.mean_torque_day1_mN_m"])
+        values["day1_torque_ratio_perp_par"] = (values["perp.mean_torque_day1_mn_m"]
+                                                / values["par.mean_torque_day1_mn_m"])
         values["horizon_s"] = args.horizon
     from sampled import loop_gains, spectral_radius
     k, c = loop_gains((20.0, 12.0, 700.0, 10.0, 6.0))["pointing"]
@@ -242,6 +247,9 @@ def main(argv=None) -> int:
         command += ["--horizon", repr(args.horizon)]
     if args.no_runs:
         command += ["--no-runs"]
+    bad = [k for k in values if not re.fullmatch(r"[a-z0-9_.-]+", k)]
+    if bad:
+        raise SystemExit(f"error: data keys must match [a-z0-9_.-]+, got {bad}")
     wall = time.perf_counter() - t0
     data = {"study": STUDY, "command": command,
             "description": "configuration perpendicular vs parallel: the paper's 'divided by four' (dipole "
