@@ -132,6 +132,8 @@ def run_values(case: str, out: Path) -> tuple[dict, dict]:
         f"{tag}.mean_force_mn": float(np.mean(_mag(c, "target.F_eddy_N")) * 1e3),
         f"{tag}.mean_f1_mn": float(np.mean(_mag(c, "controller.F1_N")) * 1e3),
         f"{tag}.mean_f2_mn": float(np.mean(_mag(c, "controller.F2_N")) * 1e3),
+        f"{tag}.mean_omega_c_deg_s": float(np.mean(c["controller.omega_c_deg_s"])),
+        f"{tag}.dv_rate_m_s_per_day": float(np.polyfit(t[after], c["controller.dv_sum_m_s"][after], 1)[0] * DAY),
         f"{tag}.max_pointing_dev_deg": float(np.max(np.abs(psi[after] - target_psi))),
         f"{tag}.max_coil_out_of_plane_deg": float(np.degrees(np.max(np.abs(np.arcsin(
             np.clip(np.sum(axis * h, 1), -1, 1)))[after]))),
@@ -232,6 +234,12 @@ def main(argv=None) -> int:
         values["day1_torque_ratio_perp_par"] = (values["perp.mean_torque_day1_mn_m"]
                                                 / values["par.mean_torque_day1_mn_m"])
         values["horizon_s"] = args.horizon
+    # eq (40) with the chaser turning at the orbital rate n of the 700 km orbit (Agora, d = 10 m, tau_m3)
+    from eddybrake import orbit
+    from fmu_common.cases import AGORA, ARIANE4
+    n = math.sqrt(orbit.MU_EARTH / (orbit.R_EARTH + ARIANE4["orbit"]["altitude_m"]) ** 3)
+    values["orbital_rate_deg_s"] = math.degrees(n)
+    values["f2_at_orbital_rate_mn"] = AGORA["mass_kg"] * ARIANE4["distance_m"] * n / ARIANE4["tau_m"][2] * 1e3
     from sampled import loop_gains, spectral_radius
     k, c = loop_gains((20.0, 12.0, 700.0, 10.0, 6.0))["pointing"]
     values["pointing_loop_spectral_radius"] = spectral_radius(k, c, 1.0, 2.0)
