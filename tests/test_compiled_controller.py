@@ -310,6 +310,29 @@ def test_rejected_steps_raise_the_reference_error_and_leave_no_trace(law, delay)
     assert bits(fast.get_state()) == bits(ref.get_state())
 
 
+def test_vector_law_at_theta_d_rejects_a_line_of_sight_on_the_orbit_normal_like_the_reference():
+    """The vector law at theta_d != 0 needs the line of sight off the chaser's orbit normal: the
+    compiled step returns ST_VECTOR_AXIS (9), changes nothing, and the reference raises; then both
+    go on identically."""
+    params = dict(COMBOS[0], pointing_law="vector", desired_angle_rad=math.pi / 2, delay_s=2.5,
+                  chi_cm=0.05, coil_axis_C=(0.0, 1.0, 0.0))
+    s = Sensed((7.0e6 + 8.0, 6.0, 0.5), (0.0, 7.5e3, 0.01), (7.0e6, 0.0, 0.0), (0.0, 7.5e3, 0.0),
+               (0.99, 0.01, -0.02, math.sqrt(1.0 - 0.99 ** 2 - 0.01 ** 2 - 0.02 ** 2)),
+               (0.01, -0.02, 0.03), (1.0, 0.0, 0.0, 0.0), (0.1, 0.1, 0.1))
+    bad = s._replace(r_TN_N=(7.0e6, 0.0, 10.0), v_TN_N=(0.0, 7.5e3, 0.0))   # along h = r_c x v_c
+    fast, ref = Controller(params, core="compiled"), Controller(params, core="python")
+    assert outcome(fast, 0.0, 1.0, s) == outcome(ref, 0.0, 1.0, s)
+    assert fast._core.status == 0
+    before = bits(fast.get_state())
+    got, want = outcome(fast, 1.0, 1.0, bad), outcome(ref, 1.0, 1.0, bad)
+    assert got == want and want[0] is ValueError and "orbit normal" in want[1]
+    assert fast._core.status == 9
+    assert bits(fast.get_state()) == before == bits(ref.get_state())
+    assert outcome(fast, 1.0, 1.0, s) == outcome(ref, 1.0, 1.0, s)
+    assert fast._core.status == 0
+    assert bits(fast.get_state()) == bits(ref.get_state())
+
+
 def test_compiled_state_checks():
     """set_state with another delay is refused by the Python side before the compiled one."""
     a = Controller(dict(COMBOS[0], delay_s=1.0), core="compiled")
