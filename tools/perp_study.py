@@ -12,9 +12,9 @@ behind docs/perpendicular.md.
 2. Fig. 3's null force at the case geometry with the exact loop (our MTT kernels).
 3. The cases ssp/ariane4 and ssp/ariane4_perp run by orchestrator/run.py to the goal |omega_t| <= 3
    deg/s (or --horizon): time to threshold, Delta-V, mean eddy torque and force, pointing and
-   coil-axis excursions; figure perp_runs.png.  Wall time: ~1.5 min for ariane4 and ~4 min for
-   ariane4_perp on an idle core with the compiled core (both to the goal); several times that on
-   a loaded machine.
+   coil-axis excursions; figure perp_runs.png.  Wall time (compiled core, both to the goal):
+   about 3 min for ariane4 and 6 min for ariane4_perp on the shared 2-core machine (wall_s and
+   par.wall_s / perp.wall_s in the data file).
 
 Writes docs/data/perp.json (the data-file contract of /work/notes/numbers.md: study, command,
 description, generated_at, commit, wall_s, values) and the two PNGs.  Needs ``make ssp`` first.
@@ -192,7 +192,7 @@ def figure_runs(path: Path, series: dict) -> None:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     p.add_argument("--out", default="docs/data/perp.json", help="data file (default: %(default)s)")
     p.add_argument("--figures", default="docs/figures", help="folder of the PNGs (default: %(default)s)")
     p.add_argument("--runs-dir", default="results/perp_study", help="run folders (default: %(default)s)")
@@ -262,7 +262,7 @@ def main(argv=None) -> int:
     data = {"study": STUDY, "command": command,
             "description": "configuration perpendicular vs parallel: the paper's 'divided by four' (dipole "
                            "and exact loop), Fig. 3 null force, ariane4_perp against ariane4 to the goal "
-                           "(wall ~6 min idle, up to ~20 min on a loaded machine)",
+                           "(wall ~9 min on a shared 2-core machine, nearly all the two runs)",
             "generated_at": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
             "commit": commit, "wall_s": round(wall, 1),
             "values": {k: (float(v) if isinstance(v, (np.floating,)) else v) for k, v in values.items()}}
