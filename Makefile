@@ -89,3 +89,10 @@ bench: ssp
 
 clean:
 	rm -rf build dist src/eddybrake/_c*.so orchestrator/_gs_step.so fmus/*.fmu fmus/.built fmus/fmi3 fmus/cross-check fmus/systems ssp/*.ssp results
+
+# The papers' figures reproduced from full runs of the cases (tools/figures.py, docs/figures.md):
+# docs/figures/*.png, the Envisat figures of docs/envisat/ (tools/envisat_report.py) and the
+# numbers of the captions, docs/data/figures.json.  The runs go to build/figures_runs/.
+.PHONY: figures
+figures: ssp
+	$(PY) tools/figures.py --out docs/data/figures.json

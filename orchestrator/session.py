@@ -177,7 +177,10 @@ class RunSession:
         if not args.no_plots and self.recorder is not None and self.recorder.rows > 1:
             try:
                 from orchestrator.plots import plot_results
-                plot_results(out_dir / "results.csv", out_dir)
+                ctrl = self.plan.structure.components.get("controller")
+                d_th = ctrl.parameters.get("d_th_m") if ctrl is not None else None
+                plot_results(out_dir / "results.csv", out_dir,
+                             d_th_m=float(d_th.value) if d_th is not None else None)
             except Exception as exc:  # plots never lose a run
                 print(f"warning: plots failed: {exc}", file=sys.stderr)
         if not args.no_report:

@@ -198,13 +198,25 @@ def _plt():
     return plt
 
 
+def _bands():
+    """The shared orbit-mean + min-max drawing of long runs (orchestrator.plots.draw_series) and
+    the orbit numbering of a results table (orchestrator.orbit_bands.run_orbits)."""
+    sys.path.insert(0, str(REPO))
+    from orchestrator.orbit_bands import run_orbits
+    from orchestrator.plots import BAND_NOTE, draw_series
+    return run_orbits, draw_series, BAND_NOTE
+
+
 def plot_spin_period(d, fit, path):
     plt = _plt()
+    run_orbits, draw_series, note = _bands()
     t = d["time"]
     wn = np.linalg.norm(np.stack([d[f"target.omega_TN_T.{c}"] for c in "xyz"], 1), axis=1)
     T = 2 * math.pi / wn
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    ax.plot(t / DAY_S, T, lw=0.6, label="simulated T = 2π/|ω|")
+    orbits = run_orbits(d)
+    draw_series(ax, t / DAY_S, T, orbits, "simulated T = 2π/|ω|" + (" (orbit mean, min–max band)" if orbits is not None
+                                                                    else ""), lw=0.8)
     td = (t - t[0]) / DAY_S
     ax.plot(t / DAY_S, fit["T0_s"] + fit["Tdot_ms_per_day"] * 1e-3 * td, "k--",
             label=f"linear fit: {fit['Tdot_ms_per_day']:.1f} ms/day")
@@ -230,11 +242,14 @@ def _finish(plt, fig, ax, path, xlabel, ylabel, title):
 
 def plot_body_rates(d, path):
     plt = _plt()
+    run_orbits, draw_series, note = _bands()
     t = d["time"] / DAY_S
     fig, ax = plt.subplots(figsize=(8, 4.5))
+    orbits = run_orbits(d)
     for c in "xyz":
-        ax.plot(t, np.degrees(d[f"target.omega_TN_T.{c}"]), lw=0.5, label=f"ω_{c} (body)")
-    _finish(plt, fig, ax, path, "days", "ω_TN in body axes [deg/s]", "Body rates (cf. seed 001 Fig. 16)")
+        draw_series(ax, t, np.degrees(d[f"target.omega_TN_T.{c}"]), orbits, f"ω_{c} (body)", lw=0.8)
+    _finish(plt, fig, ax, path, "days", "ω_TN in body axes [deg/s]", "Body rates (cf. seed 001 Fig. 16)"
+            + (f"\n({note})" if orbits is not None else ""))
 
 
 def plot_ugg_map(d, inertia, path, title):
