@@ -82,7 +82,8 @@ def run_case(case: str, runs: Path, reuse: bool) -> Path:
     if not ssp.is_file():
         raise FigureError(f"{ssp.relative_to(REPO)} is missing: run `make ssp` first")
     cmd = [sys.executable, str(REPO / "orchestrator" / "run.py"), str(ssp), "--output-dir", str(out),
-           "--no-report", "--no-plots", *extra]
+           "--no-report", "--no-plots", *extra, *([] if sys.stderr.isatty() else ["--quiet"])]
+    print(f"  {case}: running {' '.join(cmd[2:])}", flush=True)
     t0 = time.perf_counter()
     r = subprocess.run(cmd, cwd=REPO)
     if r.returncode != 0:
@@ -282,6 +283,10 @@ def main(argv=None) -> int:
         values["envisat.t0_s"] = _f(rep["T0_sim_s"])
         values["envisat.span_days"] = _f(rep["span_days"])
         values["envisat.omega_start_deg_s"], values["envisat.omega_end_deg_s"] = map(_f, rep["omega_norm_deg_s_start_end"])
+        w = read_columns(outs["envisat"] / "results.csv", [f"target.omega_TN_T.{c}" for c in "xyz"])
+        values["envisat.omega_x_body_min_deg_s"] = _f(np.degrees(np.abs(w["target.omega_TN_T.x"]).min()))
+        values["envisat.omega_yz_body_max_deg_s"] = _f(np.degrees(max(np.abs(w["target.omega_TN_T.y"]).max(),
+                                                                      np.abs(w["target.omega_TN_T.z"]).max())))
         for case in ("envisat",) + GG_CASES:
             d = read_columns(outs[case] / "results.csv", [c for c in ("target.K_NI_J", "target.U_NI_J", "target.K_J")
                                                           if c in read_header(outs[case] / "results.csv")])
@@ -294,6 +299,8 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     wall = time.perf_counter() - t0
+    values["wall_s"] = round(wall, 1)
+    values["reused_runs"] = bool(args.reuse)
     data = {"study": Path(args.out).stem,
             "command": ["tools/figures.py", "--out", args.out],
             "description": "the papers' figures (seed 000 Figs 6, 8-15; seed 001 maps, Fig. 16, spin period): "
