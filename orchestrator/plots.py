@@ -122,37 +122,43 @@ def _log_floor(ax, orbits_curve_min):
 
 def kinematics_figure(d, orbits=None, title="Kinematics of the chaser-target system"):
     """Target ω in body axes and in ECI (with |ω|), chaser |ω_c|, distance, pointing angle
-    (Figs 6, 8, 12).  The paper's state is ω_TN in body axes; its Fig. 8 text reads ω_z as the
-    component normal to the orbit plane, which is ECI z for an equatorial orbit: both are drawn."""
+    (Figs 6, 8, 12), those panels whose variables are recorded.  The paper's state is ω_TN in
+    body axes; its Fig. 8 text reads ω_z as the component normal to the orbit plane, which is ECI
+    z for an equatorial orbit: both are drawn."""
     x, xl = time_axis(d["time"])
     g = d.get
-    fig, axes = plt.subplots(2, 3, figsize=(14, 7))
-    axs = {"body": axes[0, 0], "ECI": axes[0, 1], "chaser": axes[0, 2], "distance": axes[1, 0],
-           "pointing": axes[1, 1]}
-    fig.delaxes(axes[1, 2])
+    panels = []                                   # (draw(ax), ylabel, legend, log)
     w = target_omega(d)
-    frames = []
     if w is not None:
         w_T = np.stack([d[f"target.omega_TN_T.{c}"] for c in "xyz"], 1)
-        frames = [("body", w_T)] + ([("ECI", w[0])] if w[1] == "ECI" else [])
-    for frame, comps in frames:
-        ax = axs[frame]
-        for j, (c, col) in enumerate(zip("xyz", ("C0", "C1", "C2"))):
-            draw_series(ax, x, comps[:, j] * DEG, orbits, f"ω_{c}", col, lw=1.0)
-        draw_series(ax, x, g("target.omega_norm_deg_s"), orbits, "|ω|", "k", lw=1.2, ls="--")
-        _finish_panel(ax, f"target ω_TN, {'body axes' if frame == 'body' else 'ECI'} [deg/s]", xl)
-    if len(frames) < 2:
-        fig.delaxes(axs["ECI"])
-    draw_series(axs["chaser"], x, g("chaser.omega_norm_deg_s"), orbits, "|ω_c|", "C3")
-    _finish_panel(axs["chaser"], "chaser inertial rate |ω_c| [deg/s]", xl, legend=False)
-    draw_series(axs["distance"], x, g("controller.distance_m"), orbits, "d", "C4")
-    _finish_panel(axs["distance"], "coil–target distance d [m]", xl, legend=False)
-    axs["distance"].ticklabel_format(axis="y", useOffset=False)
-    pa = g("controller.pointing_angle_deg")
-    draw_series(axs["pointing"], x, pa, orbits, "pointing", "C5", positive=True)
-    _finish_panel(axs["pointing"], "pointing angle ∠(m_c, r) [deg]", xl, legend=False, log=True)
-    if pa is not None:
-        _log_floor(axs["pointing"], _positive_curve_min(x, pa, orbits))
+        for frame, comps in [("body axes", w_T)] + ([("ECI", w[0])] if w[1] == "ECI" else []):
+            def omega(ax, comps=comps):
+                for j, (c, col) in enumerate(zip("xyz", ("C0", "C1", "C2"))):
+                    draw_series(ax, x, comps[:, j] * DEG, orbits, f"ω_{c}", col, lw=1.0)
+                draw_series(ax, x, g("target.omega_norm_deg_s"), orbits, "|ω|", "k", lw=1.2, ls="--")
+            panels.append((omega, f"target ω_TN, {frame} [deg/s]", True, False))
+    for key, label, col, log in (("chaser.omega_norm_deg_s", "chaser inertial rate |ω_c| [deg/s]", "C3", False),
+                                 ("controller.distance_m", "coil–target distance d [m]", "C4", False),
+                                 ("controller.pointing_angle_deg", "pointing angle ∠(m_c, r) [deg]", "C5", True)):
+        if key in d:
+            def one(ax, y=d[key], col=col, log=log):
+                draw_series(ax, x, y, orbits, None, col, positive=log)
+            panels.append((one, label, False, log))
+    ncols = min(3, len(panels))
+    nrows = -(-len(panels) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.7 * ncols, 3.5 * nrows + 0.5), squeeze=False)
+    for ax, (draw, ylabel, legend, log) in zip(axes.flat, panels):
+        draw(ax)
+        _finish_panel(ax, ylabel, xl, legend=legend, log=log)
+        if log:
+            ys = [ln.get_ydata() for ln in ax.get_lines()]
+            _log_floor(ax, min((float(np.nanmin(y)) for y in ys if np.any(np.isfinite(y))), default=float("nan")))
+        elif not legend:
+            ax.ticklabel_format(axis="y", useOffset=False)
+    for ax in list(axes.flat)[len(panels):]:
+        fig.delaxes(ax)
+    if "chaser.omega_norm_deg_s" not in d and title == "Kinematics of the chaser-target system":
+        title = "Kinematics of the target"
     _title(fig, title, orbits)
     return fig
 
