@@ -191,3 +191,20 @@ def test_figures_caption_values_of_a_synthetic_run():
     assert v["dv_term_f_mc2_pct"] == pytest.approx(100 * 0.02 / (0.03 + 0.002 / 1.65))
     assert v["omega_z_body_start_deg_s"] == pytest.approx(math.degrees(0.1) / math.sqrt(3))
     assert v["target_da_m"] == 0.0 and "f_near_perigee_over_rest" not in v      # circular: no perigee peak
+
+
+def test_target_omega_in_eci_equals_scipy_rotation():
+    from scipy.spatial.transform import Rotation
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(20, 4))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    w_T = rng.normal(size=(20, 3))
+    d = {f"target.q_TN_{c}": q[:, j] for j, c in enumerate("wxyz")}
+    d.update({f"target.omega_TN_T.{c}": w_T[:, j] for j, c in enumerate("xyz")})
+    w_N, frame = plots.target_omega(d)
+    # q_TN scalar first, dcm_NT = R(q): body -> inertial components (eddybrake.vec conventions)
+    truth = Rotation.from_quat(q[:, [1, 2, 3, 0]]).apply(w_T)
+    assert frame == "ECI"
+    np.testing.assert_allclose(w_N, truth, rtol=0, atol=1e-13)
+    del d["target.q_TN_w"]
+    assert plots.target_omega(d)[1] == "body axes"
