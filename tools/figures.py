@@ -22,8 +22,9 @@ sec. 3.4 (Figs 3-14), and the first orbit of ariane4 and ariane5 recorded every 
   spin period, body rates, U_GG maps, U_NI planes);
 
 and writes the numbers the captions of docs/figures.md quote to ``OUT`` (the data-file contract
-of docs/data, /work/notes/numbers.md: ``make reproduce`` re-runs this command).  About 4-8 min
-on the 2-core machine (ariane5 is 1.03e7 steps).  ``--reuse`` skips a case whose results folder
+of docs/data: ``make reproduce`` re-runs this command).  On a fresh clone, ``make figures``
+took 22.7 min (19 min of it this script) on the shared 2-core machine at load ~18, 7 min of CPU;
+ariane5 (1.03e7 steps) is most of it.  ``--reuse`` skips a case whose results folder
 already holds a summary.json (for re-drawing only; the data file then still says what it read).
 """
 from __future__ import annotations
@@ -305,7 +306,8 @@ def main(argv=None) -> int:
             "command": ["tools/figures.py", "--out", args.out],
             "description": "the papers' figures (seed 000 Figs 6, 8-15; seed 001 maps, Fig. 16, spin period): "
                            "numbers quoted in docs/figures.md's captions, from full runs of sphere2d, ariane4, "
-                           "ariane5, envisat and the five gravity-gradient cases (about 4-8 min)",
+                           "ariane5, envisat and the five gravity-gradient cases (19 min on the shared 2-core "
+                           "machine at load ~18, 7 min of CPU; ariane5 is most of it)",
             "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
             "commit": _git_commit(), "wall_s": round(wall, 1), "values": values}
     (REPO / args.out).write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
