@@ -389,8 +389,8 @@ def test_u_ni_range_against_numerical_optimisation():
 
 
 @pytest.mark.xfail(strict=True, reason="seed 001 eq (44) prints <= 0.48 J; max - min of eq (34) at "
-                   "770 km is 2 n^2 (I_max - I_min) = 0.245 J (0.49 J without the 1/2 of eq 34); "
-                   "see docs/physics/energy.md")
+                   "770 km is 2 n^2 (I_max - I_min) = 0.245 J (0.49 J without the 1/2 of eq 34, which "
+                   "does not round to 0.48 either); see docs/physics/energy.md")
 def test_threshold_eq44_envisat():
     n = math.sqrt(MU_PAPER / R_ENVISAT ** 3)
     assert en.potential_ni_range(*I_ENVISAT, n)[2] == pytest.approx(0.48, rel=0.01)
@@ -401,6 +401,27 @@ def test_threshold_eq44_envisat():
 def test_threshold_eq46_flat_satellite():
     n = math.sqrt(MU_PAPER / (R_EARTH + 760e3) ** 3)
     assert en.potential_ni_range(1000.0, 1000.0, 10000.0, n)[2] == pytest.approx(0.036, rel=0.01)
+
+
+def test_thresholds_printed_digits_single_out_3n2_Imax_plus_Imin():
+    """What the two printed thresholds do tell (docs/physics/energy.md, "Thresholds"): among the
+    linear forms n^2 (a I_max + c I_min) with a, c multiples of 1/2 in [-4, 4], only a = c = 3
+    rounds to both 0.48 J (eq 44, Envisat, 770 km) and 0.036 J (eq 46, flat satellite, 760 km);
+    every multiple of the true range 2 n^2 (I_max - I_min) (c = -a) misses one of them.  That is
+    why the ratios printed / true range differ (1.96 and 1.83): they follow
+    3 (I_max + I_min) / (2 (I_max - I_min)) = 1.5 (1 + r)/(1 - r), r = I_min/I_max, which depends on
+    the body.  An empirical form: nothing in the paper derives it."""
+    cases = ((I_ENVISAT, R_ENVISAT, 0.48, 2), ((1000.0, 1000.0, 10000.0), R_EARTH + 760e3, 0.036, 3))
+    grid = [k / 2 for k in range(-8, 9)]
+    fits = [(a, c) for a in grid for c in grid
+            if all(round(MU_PAPER / R ** 3 * (a * max(I) + c * min(I)), d) == p for I, R, p, d in cases)]
+    assert fits == [(3.0, 3.0)]
+    for I, R, p, d in cases:
+        n2 = MU_PAPER / R ** 3
+        r = min(I) / max(I)
+        ratio_true = p / (2 * n2 * (max(I) - min(I)))
+        half_unit = 0.5 * 10.0 ** -d / (2 * n2 * (max(I) - min(I)))   # rounding of the printed digits
+        assert abs(ratio_true - 1.5 * (1 + r) / (1 - r)) <= half_unit
 
 
 def test_envisat_2013_initial_state_geometry():
@@ -423,14 +444,60 @@ ENVISAT_KNI = [
 ]
 
 
-@pytest.mark.xfail(strict=True, reason="K_NI of seed 001 sec. 3.4.1 (0.2541, 45.58, 140.06 J) does not "
-                   "follow from eq (33) with the stated initial states in any reading tried (rate in "
-                   "body/orbital axes, sign of eq 3, 1/2 factors, 700-800 km, Euler sequences); "
-                   "ours: 0.283, 48.1, 145.9 J; see docs/physics/energy.md")
-@pytest.mark.parametrize("name,euler_deg,w_deg_s,paper", ENVISAT_KNI, ids=[c[0] for c in ENVISAT_KNI])
-def test_envisat_K_NI_paper_values(name, euler_deg, w_deg_s, paper):
+def _envisat_state(euler_deg, w_deg_s):
+    """n, R_b->0 (eq 1) and the printed rate rotated into the body (read in orbital components)."""
     n = math.sqrt(MU_PAPER / R_ENVISAT ** 3)
     R = _R132_np(*(np.array(euler_deg) * D2R))
-    w_T = R.T @ (np.array(w_deg_s) * D2R)                    # orbital components, see geometry test
+    return n, R, R.T @ (np.array(w_deg_s) * D2R)
+
+
+@pytest.mark.xfail(strict=True, reason="K_NI of seed 001 sec. 3.4.1 (0.2541, 45.58, 140.06 J) does not "
+                   "follow from eq (33) with the stated initial states read as w_bi (rate in "
+                   "body/orbital axes, sign of eq 3, 1/2 factors, 700-800 km, Euler sequences); "
+                   "ours: 0.283, 48.1, 145.9 J.  Cases 2 and 3 follow under another reading: "
+                   "test_envisat_printed_value_is_K_of_the_printed_rates; see docs/physics/energy.md")
+@pytest.mark.parametrize("name,euler_deg,w_deg_s,paper", ENVISAT_KNI, ids=[c[0] for c in ENVISAT_KNI])
+def test_envisat_K_NI_paper_values(name, euler_deg, w_deg_s, paper):
+    n, R, w_T = _envisat_state(euler_deg, w_deg_s)           # orbital components, see geometry test
     K_NI = en.kinetic_energy_ni(_tup(np.diag(I_ENVISAT)), _tup(w_T), _tup(R), n)
     assert K_NI == pytest.approx(paper, rel=0.005)
+
+
+#: the reading "the paper printed K = 1/2 w.Iw of its printed rates" (equivalently: eq 33 with the
+#: printed rates taken as w_b0, the rate relative to the orbital frame); case 1 does not follow
+_K_READING = [pytest.param(*c, marks=pytest.mark.xfail(
+    strict=True, reason="case 1: K of the printed rates is 0.0987 J (orbital components) or 0.103 J "
+    "(body components), not 0.2541 J; no reading tried gives it (docs/physics/energy.md)"))
+    if c[0] == "case1" else c for c in ENVISAT_KNI]
+
+
+@pytest.mark.parametrize("name,euler_deg,w_deg_s,paper", _K_READING, ids=[c[0] for c in ENVISAT_KNI])
+def test_envisat_printed_value_is_K_of_the_printed_rates(name, euler_deg, w_deg_s, paper):
+    """Independent numpy evaluation of 1/2 sum I_i w_i^2 with the printed rate in orbital components
+    rotated into the body by eq (1): 45.77 J (case 2, +0.41 %) and 140.27 J (case 3, +0.15 %,
+    = 1/2 I_max |w|^2 since the spin lies on X_b) against the printed 45.58 and 140.06 J."""
+    _, _, w_T = _envisat_state(euler_deg, w_deg_s)
+    K = 0.5 * float(np.sum(np.array(I_ENVISAT) * w_T ** 2))
+    assert K == pytest.approx(en.kinetic_energy(_tup(np.diag(I_ENVISAT)), _tup(w_T)), rel=1e-14)
+    assert K == pytest.approx(paper, rel=0.005)
+
+
+def test_printed_bounded_cases_exceed_the_true_range_of_U_NI():
+    """The paper's argument for its "bounded" examples (K_NI below the upper limit of the threshold,
+    sec. 3.4.1 case 1 and sec. 3.4.2) fails on its own printed numbers once the upper limit is the
+    true range of eq (34), 2 n^2 (I_max - I_min) (checked against an optimisation over SO(3) in
+    test_u_ni_range_against_numerical_optimisation): 0.2541 J > 0.2449 J and 0.029 J > 0.0197 J.
+    Both initial attitudes sit at the minimum of U_NI (within 4e-4 J), so with the printed K_NI the
+    energy E exceeds the absolute maximum of U_NI: every attitude is energetically open."""
+    for I, R, euler, printed in ((I_ENVISAT, R_ENVISAT, (0.3, 1.0, 88.0), 0.2541),
+                                 ((1000.0, 1000.0, 10000.0), R_EARTH + 760e3, (0.1, 0.1, 0.1), 0.029)):
+        n2 = MU_PAPER / R ** 3
+        du = 2 * n2 * (max(I) - min(I))
+        Rm = _R132_np(*(np.array(euler) * D2R))
+        Ib = np.diag(I)
+        u0 = 0.5 * n2 * (3 * Rm[0] @ Ib @ Rm[0] - Rm[2] @ Ib @ Rm[2])
+        u_min, u_max = 0.5 * n2 * (3 * min(I) - max(I)), 0.5 * n2 * (3 * max(I) - min(I))
+        assert u_max - u_min == pytest.approx(du, rel=1e-12)
+        assert 0.0 <= u0 - u_min < 4e-4
+        assert printed > du
+        assert u0 + printed > u_max
