@@ -10,11 +10,17 @@ The verdicts are checked against real co-simulations of temporary variants of th
 sphere2d case is run perturbed about its equilibrium (1 cm along the line of sight, 0.5 mrad in
 pointing) to fit the frequencies and damping of eps_r and eps_theta (``perturbation_runs``).
 Paper values are typed from the papers here; our values are always computed (or read from
-``results/<case>/summary.json`` for the long case runs, "not run" when absent).
+``results/<case>/summary.json`` for the long case runs, "not run" when absent;
+``--run-full-cases`` runs them first: ariane4, ariane4_paper, ariane5, ariane5_paper and envisat,
+about 10 minutes).  Beside the paper's value each row has the like-for-like value (the paper's
+law, gains, inputs and reading) and ours where our configuration differs; the status judges the
+like-for-like value.  The rows go to the study file docs/data/validation.json (the numbers
+contract of docs) and docs/validation.md is rendered from that file alone.
 
-Status: ``pass`` (within the stated tolerance), ``fail`` (outside it; the explanation says why
-with the evidence), ``trend`` (the paper gives a figure, not a number: the qualitative claim is
-checked), ``not run``.
+Status: ``pass`` (reproduced like for like within the stated tolerance), ``fail`` (not
+reproduced; the explanation says why with the evidence), ``trend`` (the paper gives a figure, not a
+number: the qualitative claim is checked), ``consistent``/``inconsistent`` (check rows: no
+published number), ``info``, ``not run``.
 
 The parts live in orchestrator/validation/: ``rows`` (paper numbers, the sphere2d co-simulation
 against the 2D models, the case runs, Envisat), ``grid`` (stability grid and perturbation runs),
@@ -53,10 +59,35 @@ __all__ = ["Row", "rows_static", "rows_cosim", "rows_cases", "build", "main", "G
            "Variant", "case_parameters", "_grid_behaviour"]   # the last: for tests/test_stability_grid.py
 
 
+#: The full case runs behind the case rows (results/<case>/), in the order --run-full-cases runs them
+FULL_CASES = ("ariane4_paper", "ariane5_paper", "ariane4", "envisat", "ariane5")
+
+
+def run_full_cases(cases=FULL_CASES) -> None:
+    """Run each case to its stop condition into results/<case>/ (run.py, progress bar on stderr)
+    and re-analyse the Envisat run (tools/envisat_report.py -> docs/envisat/envisat.json)."""
+    from orchestrator import run as run_mod
+    for k, case in enumerate(cases, 1):
+        ssp = ROOT / "ssp" / f"{case}.ssp"
+        if not ssp.is_file():
+            raise SystemExit(f"validate.py: {ssp} is missing: run make ssp first")
+        print(f"[{k}/{len(cases)}] {case}: python orchestrator/run.py ssp/{case}.ssp", file=sys.stderr, flush=True)
+        rc = run_mod.main([str(ssp), "--no-plots", "--no-report", "--output-dir", str(ROOT / "results" / case)])
+        if rc not in (0, 3):           # 3: a failure condition ended the run (the _paper cases do)
+            raise SystemExit(f"validate.py: the {case} run ended with exit status {rc}")
+    if "envisat" in cases:
+        sys.path.insert(0, str(ROOT / "tools"))
+        import envisat_report
+        envisat_report.main([str(ROOT / "results" / "envisat" / "results.csv"), "--no-plots"])
+
+
 def build(md_path=ROOT / "docs" / "validation.md", fig_dir=ROOT / "docs" / "validation",
-          sphere_stop=600.0, run_short=True, work_dir=None, grid=GRID, pert_stop=600.0):
-    """Compute all rows, draw the figures, write the report; returns the rows."""
+          sphere_stop=600.0, run_short=True, work_dir=None, grid=GRID, pert_stop=600.0,
+          json_path=None, full_cases=False, command=("orchestrator/validate.py",)):
+    """Compute all rows, draw the figures, write the data file and the report; returns the rows."""
     t0 = time.perf_counter()
+    if full_cases:
+        run_full_cases()
     tmp = tempfile.TemporaryDirectory(prefix="eddybrake-validate-") if work_dir is None else None
     wd = Path(work_dir or tmp.name)
     rows, data = rows_static()
@@ -73,7 +104,7 @@ def build(md_path=ROOT / "docs" / "validation.md", fig_dir=ROOT / "docs" / "vali
     rows += rows_cases(wd, run_short)
     rows += rows_envisat()
     figs = figures(data, fig_dir)
-    report_md(rows, figs, time.perf_counter() - t0, md_path)
+    report_md(rows, figs, time.perf_counter() - t0, md_path, json_path, command, ROOT)
     if tmp is not None:
         tmp.cleanup()
     return rows
@@ -87,9 +118,20 @@ def main(argv=None) -> int:
     ap.add_argument("--no-case-runs", action="store_true", help="skip the short ariane4 runs")
     ap.add_argument("--no-grid", action="store_true", help="skip the stability grid's co-simulations")
     ap.add_argument("--no-perturbations", action="store_true", help="skip the perturbed sphere2d runs")
+    ap.add_argument("--data", default=None, help="the data file the report is rendered from (default: "
+                    "data/validation.json beside --out, i.e. docs/data/validation.json)")
+    ap.add_argument("--run-full-cases", action="store_true",
+                    help="first run " + ", ".join(FULL_CASES) + " to their stop conditions into results/ "
+                    "(about 10 minutes; without it their rows read the stored results/<case>/summary.json "
+                    "or say 'not run')")
     a = ap.parse_args(argv)
+    if not a.sphere_stop > 0:
+        ap.error(f"--sphere-stop must be > 0 s, got {a.sphere_stop}")
+    default_out = Path(a.out).resolve() == (ROOT / "docs" / "validation.md").resolve()
+    command = ["orchestrator/validate.py", "--run-full-cases"] if default_out else ["orchestrator/validate.py"]
     rows = build(a.out, a.fig_dir, a.sphere_stop, not a.no_case_runs,
-                 grid=() if a.no_grid else GRID, pert_stop=0.0 if a.no_perturbations else 600.0)
+                 grid=() if a.no_grid else GRID, pert_stop=0.0 if a.no_perturbations else 600.0,
+                 json_path=a.data, full_cases=a.run_full_cases, command=command)
     bad = [r for r in rows if r["status"] == "fail" and not r["explanation"]]
     print(f"{len(rows)} rows -> {a.out}")
     return 1 if bad else 0

@@ -186,23 +186,61 @@ def test_nonlinear2d_linearises_to_the_linear_model():
 
 # --- orchestrator/validate.py ------------------------------------------------------------------
 
-#: Rows that do not reproduce, each explained in the report (keywords of the quantity).
-EXPECTED_FAIL = ("ariane4_paper", "ariane5_paper", "Envisat K_NI", "threshold", "Envisat τ_1",
-                 "Envisat τ_3")
+#: Rows that do not reproduce like for like, each explained in the report (keywords of the quantity)
+EXPECTED_FAIL = ("ariane4_paper", "ariane5_paper", "Envisat K_NI case 1", "Envisat K_NI case 2 (",
+                 "Envisat K_NI case 3 (2013) (", "threshold ΔU_NI", "flat satellite", "Envisat τ_1",
+                 "Envisat τ_3", "from the printed inputs R = 1 m", "⊥ configuration: characteristic",
+                 "Ariane-4 tensor M_xx", "conductive share of the 2154", "conductive mass (seed 001", "Envisat tensor", "Envisat Ṫ_1 (seed",
+                 "Envisat Ṫ_2 (seed", "Envisat Ṫ_3 (seed", "from the paper's own eq 60")
+#: Statuses a row may have, and the ones that count as reproduced within the tolerance
+STATUSES = {"pass", "fail", "trend", "consistent", "inconsistent", "info", "not run"}
+WITHIN = {"pass", "consistent"}
 
 
 def test_report_rows_reproduce_with_the_stated_tolerances():
     from orchestrator import validate as V
     rows, _ = V.rows_static()
-    assert len(rows) > 30
+    assert len(rows) > 60
     for r in rows:
+        assert r["status"] in STATUSES, r
         expect_fail = any(k in r["quantity"] for k in EXPECTED_FAIL)
         if expect_fail:
             assert r["status"] == "fail" and len(r["explanation"]) > 40, r
         else:
-            assert r["status"] in ("pass", "trend"), r
-        if r["tol"] is not None and r["rel"] is not None:
-            assert (abs(r["rel"]) <= r["tol"]) == (r["status"] == "pass"), r
+            assert r["status"] in ("pass", "trend", "consistent", "info"), r
+        if r["tol"] is not None and r["rel"] is not None and r["status"] != "info":
+            assert (abs(r["rel"]) <= r["tol"]) == (r["status"] in WITHIN), r
+
+
+def test_no_pass_without_a_like_for_like_number():
+    """Issue 19 point 7: 'pass' only for a number reproduced like for like; rows whose like-for-like
+    value is not a number (lost control, not computable, not run) never pass."""
+    from orchestrator import validate as V
+    rows, _ = V.rows_static()
+    rows += V.rows_cases(None, run_short=False) + V.rows_envisat()
+    for r in rows:
+        if r["status"] == "pass" and r["kind"] == "paper" and r["tol"] is not None:
+            assert isinstance(r["like"], (int, float)) and abs(r["rel"]) <= r["tol"], r
+        if isinstance(r["like"], str) and ("lost" in r["like"] or "not computable" in r["like"]):
+            assert r["status"] not in WITHIN, r
+    dv = [r for r in rows if "ΔV to" in r["quantity"] or "|F_mc1 + F_mc2|" in r["quantity"]]
+    assert len(dv) == 4 and all(r["status"] in ("fail", "not run") for r in dv)
+
+
+def test_validation_md_is_the_rendering_of_its_data_file():
+    """docs/validation.md is render_md(docs/data/validation.json): every number in it is in the data
+    file (docs numbers contract), and the file follows the contract."""
+    import json
+    from orchestrator.validation.report import render_md
+    data = ROOT / "docs" / "data" / "validation.json"
+    doc = json.loads(data.read_text())
+    assert doc["study"] == "validation" and doc["command"][0] == "orchestrator/validate.py"
+    for k in ("description", "generated_at", "commit", "wall_s", "values"):
+        assert k in doc
+    assert all(isinstance(x, (int, float, str, bool)) or x is None for x in doc["values"].values())
+    import re
+    assert all(re.fullmatch(r"[a-z0-9_.-]+", k) for k in doc["values"])
+    assert (ROOT / "docs" / "validation.md").read_text() == render_md(doc)
 
 
 def test_distance_mode_fit_on_the_2d_models():
@@ -234,7 +272,9 @@ def test_validate_writes_report_and_figures(tmp_path):
     V.build(md, tmp_path / "validation", sphere_stop=40.0, run_short=False, work_dir=tmp_path,
             grid=(V.GRID[11], V.GRID[12]), pert_stop=40.0)       # short: the full grid is in the report
     text = md.read_text()
-    assert "| quantity | paper | ours |" in text
+    assert "| quantity | paper | like for like | ours |" in text
+    from orchestrator.validation.report import render_md
+    assert text == render_md(json.loads((tmp_path / "data" / "validation.json").read_text()))
     assert text.count("stability grid, ") == 2
     for f in ("roots.png", "sphere2d_3d_vs_2d.png", "figure1.png", "figure16_17.png",
               "stability_grid.png", "sphere2d_perturbations.png"):
@@ -250,7 +290,7 @@ def test_envisat_rows_use_the_stored_run_with_the_report_tolerances():
     if rows and rows[0]["status"] == "not run":
         pytest.skip("no stored Envisat run")
     period = rows[0]
-    assert abs(period["ours"] - period["paper"]) / period["paper"] <= period["tol"]
-    assert period["status"] == "pass"
+    assert abs(period["like"] - period["paper"]) / period["paper"] <= period["tol"]
+    assert period["status"] == "consistent"
     for r in rows:
-        assert r["status"] == "pass" or r["explanation"], r
+        assert r["status"] in ("pass", "consistent", "trend") or r["explanation"], r

@@ -277,7 +277,7 @@ def rows_grid(results) -> list:
         rows.append(Row(f"stability grid, {p.case}: {p.label}; h = {p.h:g} s, τ = {p.delay:g} s, "
                         f"τ_m = ({', '.join(f'{x:g}' for x in p.tau_m)}) s",
                         pred, f"co-simulation {'stable' if r['cosim_stable'] else 'UNSTABLE'}",
-                        status="pass" if r["match"] else "fail",
+                        status="pass" if r["match"] else "fail", kind="check",
                         explanation=_grid_behaviour(r) + ". 'paper' column: the sampled-data verdict "
                         "(orchestrator/sampled.py; the continuous analysis calls every point stable). "
                         "Run started 1 cm off along the line of sight and 0.5 mrad off in pointing, "
@@ -350,7 +350,7 @@ def rows_perturbation(pr) -> list:
                     tol=FIT_TOL_S, explanation="Paper: −5e-4. Fails as the run's own transient does: "
                     "the hold over h shifts σ by k h/4 = +1e-4 (next row)."))
     rows.append(Row(f"same run: ε_r damping vs the sampled-data root (h = {h:g} s, hold) [1/s]", sr.real,
-                    fr["s"], tol=FIT_TOL_S, explanation="'paper' column: ln|z|/h of the sampled "
+                    fr["s"], tol=FIT_TOL_S, kind="check", explanation="'paper' column: ln|z|/h of the sampled "
                     "distance loop (orchestrator/sampled.py)."))
     rows.append(Row("sphere2d, coil axis 0.5 mrad off about the orbit normal: ε_θ frequency vs the "
                     "linear root [rad/s]", lt.imag, ft["w"], tol=FIT_TOL_W_THETA,
@@ -358,12 +358,13 @@ def rows_perturbation(pr) -> list:
                     f"(law 1, eq 52). Paper: 8.7 (−4.9 ± 8.7i). The sampled loop rings at "
                     f"{st.imag:.4g} rad/s (next row)."))
     rows.append(Row(f"same run: ε_θ frequency vs the sampled-data root (h = {h:g} s) [rad/s]", st.imag,
-                    ft["w"], tol=FIT_TOL_W_THETA, explanation="'paper' column: arg z / h of the "
+                    ft["w"], tol=FIT_TOL_W_THETA, kind="check", explanation="'paper' column: arg z / h of the "
                     "sampled pointing loop (τ_m4 = τ_m5 = 0.1 s); the hold raises the frequency by "
                     "≈3 %: the continuous root does not describe the co-simulated ring, the sampled one does."))
     rows.append(Row("same run: ε_θ damping vs the linear root [1/s]", lt.real, ft["s"], tol=FIT_TOL_S_THETA,
                     explanation="Paper: −4.9 (truncated −5). At h = 0.01 s the hold barely moves the "
                     "damping of this mode (next row)."))
     rows.append(Row(f"same run: ε_θ damping vs the sampled-data root (h = {h:g} s) [1/s]", st.real, ft["s"],
-                    tol=FIT_TOL_S_THETA, explanation="'paper' column: ln|z|/h of the sampled pointing loop."))
+                    tol=FIT_TOL_S_THETA, kind="check",
+                    explanation="'paper' column: ln|z|/h of the sampled pointing loop."))
     return rows
