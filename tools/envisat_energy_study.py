@@ -14,6 +14,7 @@ well under a second; no simulation.  For each initial state of sec. 3.4.1/3.4.2 
   w_b0 (the rate relative to the orbital frame), the reading "the paper printed K, not K_NI";
 * ``k_b``: the same with the rates read as body components;
 * ``k_imax``: 1/2 I_max |w|^2 (the whole rate about the maximum axis);
+* ``kni_o_plus``, ``kni_b_plus``: eq (33) with the other sign of eq (3) (w_0i = +n k0);
 
 and the thresholds of eqs (44) and (46): the range of eq (34), 2 n^2 (I_max - I_min), the ratio of
 the printed value to it, and the linear combinations a I_max + c I_min (a, c multiples of 1/2 in
@@ -77,6 +78,8 @@ def readings(I, alt_m, euler_deg, w_deg_s):
     for frame, w_T in (("o", R.T @ w), ("b", w)):
         w_b0 = w_T - (-n * k0_T)                       # eq (4): w_bi = w_b0 + w_0i, w_0i = -n k0
         out[f"kni_{frame}"] = 0.5 * w_b0 @ Ib @ w_b0
+        w_b0p = w_T - (n * k0_T)                       # the other sign of eq (3), w_0i = +n k0
+        out[f"kni_{frame}_plus"] = 0.5 * w_b0p @ Ib @ w_b0p
         out[f"k_{frame}"] = 0.5 * w_T @ Ib @ w_T
     out["k_imax"] = 0.5 * max(I) * (w @ w)
     # U_NI of the initial attitude above the absolute minimum, and the range of eq (34)
@@ -137,6 +140,37 @@ def study():
     return v
 
 
+def plot(v, path):
+    """The printed K_NI of sec. 3.4 against each reading, and the thresholds (log scale)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    cases = ["case1", "case2", "case3", "flat"]
+    labels = ["Envisat case 1", "Envisat case 2", "Envisat 2013", "flat satellite"]
+    reads = [("kni_o", "eq 33, ω_bi in O (ours)"), ("kni_b", "eq 33, ω_bi in body axes"),
+             ("k_o", "K of the printed rates (O)"), ("k_b", "K of the printed rates (body)")]
+    fig, ax = plt.subplots(figsize=(9, 4.6))
+    x = np.arange(len(cases))
+    w = 0.16
+    for j, (k, lab) in enumerate(reads):
+        ax.bar(x + (j - 1.5) * w, [v[f"{c}.{k}_j"] for c in cases], w, label=lab)
+    ax.scatter(x, [v[f"{c}.paper_j"] for c in cases], marker="_", s=900, color="k", zorder=5,
+               label="printed K_NI")
+    ax.scatter([0, 3], [v["eq44.range_j"], v["eq46.range_j"]], marker="v", s=60, color="tab:red", zorder=6,
+               label="true range of U_NI, 2n²(I_max − I_min)")
+    ax.scatter([0, 3], [v["eq44.paper_j"], v["eq46.paper_j"]], marker="^", s=60, color="tab:purple", zorder=6,
+               label="printed threshold (eqs 44, 46)")
+    ax.set_yscale("log")
+    ax.set_xticks(x, labels)
+    ax.set_ylabel("energy [J]")
+    ax.set_title("Seed 001 sec. 3.4: printed K_NI against the readings of the printed initial states", fontsize=10)
+    ax.legend(fontsize=7, ncol=2, loc="upper left")
+    ax.grid(axis="y", which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def _commit():
     try:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
@@ -149,9 +183,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="envisat_energy_study.py", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(REPO / "docs" / "data" / "envisat_energy.json"),
                     help="the study file to write (default: docs/data/envisat_energy.json)")
+    ap.add_argument("--plot", default=str(REPO / "docs" / "envisat" / "kni_readings.png"),
+                    help="the figure to write (default docs/envisat/kni_readings.png; '' for none)")
     a = ap.parse_args(argv)
     t0 = time.perf_counter()
     v = study()
+    v = {k.lower(): x for k, x in v.items()}          # keys [a-z0-9_.-] (docs numbers contract)
+    if a.plot:
+        plot(v, a.plot)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     doc = {"study": out.stem,
@@ -162,8 +201,8 @@ def main(argv=None) -> int:
            "commit": _commit(), "wall_s": round(time.perf_counter() - t0, 3), "values": v}
     out.write_text(json.dumps(doc, indent=1, sort_keys=False) + "\n")
     for k in ("case1", "case2", "case3", "flat"):
-        print(f"{k}: paper {v[k + '.paper_J']:.4g} J; eq 33 (O) {v[k + '.kni_o_J']:.4g}, "
-              f"(body) {v[k + '.kni_b_J']:.4g}; K (O) {v[k + '.k_o_J']:.4g}, (body) {v[k + '.k_b_J']:.4g}")
+        print(f"{k}: paper {v[k + '.paper_j']:.4g} J; eq 33 (O) {v[k + '.kni_o_j']:.4g}, "
+              f"(body) {v[k + '.kni_b_j']:.4g}; K (O) {v[k + '.k_o_j']:.4g}, (body) {v[k + '.k_b_j']:.4g}")
     print(f"thresholds: eq44 ratio {v['eq44.ratio']:.3f}, eq46 ratio {v['eq46.ratio']:.3f}; "
           f"fits {v['threshold_fits.list']}")
     print(f"-> {out}")

@@ -26,7 +26,7 @@ reading of the orbital frame (z0 = -h, ours, or z0 = +h, the paper's words "para
 orbital angular momentum", which mirrors the spin axis across the orbit plane).
 
 About 20 s (about 30 ppigrf evaluations of 28 801 points).  Output: the numbers.md study file
-(flat ``values``: ``<variant>.x_uT``, ``<variant>.yz_uT``, ``<variant>.x_rel``, ``<variant>.yz_rel``
+(flat ``values``, lower case: ``<variant>.x_ut``, ``<variant>.yz_ut``, ``<variant>.x_rel``, ``<variant>.yz_rel``
 relative to the baseline, and ``..._vs_paper`` relative to eq 59).
 """
 from __future__ import annotations
@@ -202,6 +202,41 @@ def study(step_s=60.0, progress=True):
     return v
 
 
+def plot(v, path):
+    """Bar chart of the variants: mean |B| along X_b and along Y_b/Z_b against eq 59."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    names = ["baseline", "igrf13", "epoch2010", "epoch2015", "dipole", "axial_dipole", "alt760", "alt780",
+             "z0_plus_h", "u0_090", "u0_180", "u0_270", "node_drift", "window_1day", "window_1orbit"]
+    labels = ["baseline (IGRF-14)", "IGRF-13", "epoch 2010.0", "epoch 2015.0", "dipole only", "axial dipole",
+              "760 km", "780 km", "z0 = +h reading", "start u0 = 90°", "start u0 = 180°", "start u0 = 270°",
+              "node drift 0.99°/d", "1-day window", "1-orbit window"]
+    fig, axs = plt.subplots(1, 2, figsize=(11, 5.2), sharey=True)
+    y = np.arange(len(names))
+    for ax, key, paper, title in ((axs[0], "x", B_PAPER_UT[0], "along X_b (spin axis)"),
+                                  (axs[1], "yz", B_PAPER_UT[1], "along Y_b, Z_b (spinning)")):
+        vals = [v[f"{k}.{key}_ut"] for k in names]
+        ax.barh(y, vals, color=["tab:blue"] + ["tab:gray"] * (len(names) - 1), label="this study (ppigrf)")
+        lo, hi = v[f"raan_sweep.{key}_min_ut"], v[f"raan_sweep.{key}_max_ut"]
+        ax.axvspan(lo, hi, color="tab:green", alpha=0.3, label="RAAN over 360°")
+        ax.axvline(paper, color="tab:red", lw=2, label="seed 001 eq 59")
+        if v.get(f"run.{key}_ut") is not None:
+            ax.axvline(v[f"run.{key}_ut"], color="k", ls="--", label="our 20-day co-simulation")
+        ax.set_xlabel("mean |B| [µT]")
+        ax.set_title(f"mean |B| {title}", fontsize=10)
+        ax.set_xlim(0.7 * paper, 1.2 * max(vals))
+        ax.grid(axis="x", alpha=0.3)
+    axs[0].set_yticks(y, labels, fontsize=8)
+    axs[0].invert_yaxis()
+    axs[1].legend(fontsize=7, loc="lower right")
+    fig.suptitle("Envisat, 20 days from 2013-09-25: mean field along the body axes, one choice varied at a time",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def _commit():
     try:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
@@ -216,11 +251,14 @@ def main(argv=None) -> int:
                     help="the study file to write (default: docs/data/envisat_field.json)")
     ap.add_argument("--step", type=float, default=60.0, help="sampling step along the orbit [s] (default 60)")
     ap.add_argument("--quiet", action="store_true", help="no progress line")
+    ap.add_argument("--plot", default=str(REPO / "docs" / "envisat" / "field_study.png"),
+                    help="the figure to write (default docs/envisat/field_study.png; '' for none)")
     a = ap.parse_args(argv)
     if not a.step > 0:
         ap.error(f"--step must be > 0 s, got {a.step}")
     t0 = time.perf_counter()
     v = study(a.step, progress=not a.quiet)
+    v = {k.lower(): x for k, x in v.items()}          # keys [a-z0-9_.-] (docs numbers contract)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     doc = {"study": out.stem,
@@ -231,10 +269,12 @@ def main(argv=None) -> int:
            "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
            "commit": _commit(), "wall_s": round(time.perf_counter() - t0, 1), "values": v}
     out.write_text(json.dumps(doc, indent=1) + "\n")
-    print(f"baseline (ppigrf) mean |B| along X_b {v['baseline.x_uT']:.3f} uT, Y_b/Z_b {v['baseline.yz_uT']:.3f} uT "
-          f"(run {v['run.x_uT']}, {v['run.yz_uT']}; paper 9.1, 17.9)")
+    if a.plot:
+        plot(v, a.plot)
+    print(f"baseline (ppigrf) mean |B| along X_b {v['baseline.x_ut']:.3f} uT, Y_b/Z_b {v['baseline.yz_ut']:.3f} uT "
+          f"(run {v['run.x_ut']}, {v['run.yz_ut']}; paper 9.1, 17.9)")
     for k in sorted({k.split('.')[0] for k in v if k.endswith('.x_rel')}):
-        print(f"  {k:<14} x {v[k + '.x_uT']:7.3f} ({v[k + '.x_rel']:+.2%})  yz {v[k + '.yz_uT']:7.3f} "
+        print(f"  {k:<14} x {v[k + '.x_ut']:7.3f} ({v[k + '.x_rel']:+.2%})  yz {v[k + '.yz_ut']:7.3f} "
               f"({v[k + '.yz_rel']:+.2%})")
     print(f"-> {out}")
     return 0
