@@ -12,7 +12,7 @@ pointing) to fit the frequencies and damping of eps_r and eps_theta (``perturbat
 Paper values are typed from the papers here; our values are always computed (or read from
 ``results/<case>/summary.json`` for the long case runs, "not run" when absent;
 ``--run-full-cases`` runs them first: ariane4, ariane4_paper, ariane5, ariane5_paper and envisat,
-about 10 minutes).  Beside the paper's value each row has the like-for-like value (the paper's
+about 15 minutes, most of it ariane5's 119 days).  Beside the paper's value each row has the like-for-like value (the paper's
 law, gains, inputs and reading) and ours where our configuration differs; the status judges the
 like-for-like value.  The rows go to the study file docs/data/validation.json (the numbers
 contract of docs) and docs/validation.md is rendered from that file alone.
@@ -122,7 +122,7 @@ def main(argv=None) -> int:
                     "data/validation.json beside --out, i.e. docs/data/validation.json)")
     ap.add_argument("--run-full-cases", action="store_true",
                     help="first run " + ", ".join(FULL_CASES) + " to their stop conditions into results/ "
-                    "(about 10 minutes; without it their rows read the stored results/<case>/summary.json "
+                    "(about 15 minutes; without it their rows read the stored results/<case>/summary.json "
                     "or say 'not run')")
     a = ap.parse_args(argv)
     if not a.sphere_stop > 0:

@@ -191,7 +191,8 @@ EXPECTED_FAIL = ("ariane4_paper", "ariane5_paper", "Envisat K_NI case 1", "Envis
                  "Envisat K_NI case 3 (2013) (", "threshold ΔU_NI", "flat satellite", "Envisat τ_1",
                  "Envisat τ_3", "from the printed inputs R = 1 m", "⊥ configuration: characteristic",
                  "Ariane-4 tensor M_xx", "conductive share of the 2154", "conductive mass (seed 001", "Envisat tensor", "Envisat Ṫ_1 (seed",
-                 "Envisat Ṫ_2 (seed", "Envisat Ṫ_3 (seed", "from the paper's own eq 60")
+                 "Envisat Ṫ_2 (seed", "Envisat Ṫ_3 (seed", "from the paper's own eq 60",
+                 "orbital period τ_⊕", "I_x0y0 of seed 001 eq 69")
 #: Statuses a row may have, and the ones that count as reproduced within the tolerance
 STATUSES = {"pass", "fail", "trend", "consistent", "inconsistent", "info", "not run"}
 WITHIN = {"pass", "consistent"}

@@ -30,6 +30,7 @@ import argparse
 import json
 import math
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -137,6 +138,30 @@ def attitude_in_orbit_frame(d, inertia, mu=MU_EARTH):
         out[k, 4] = dcm_OT[2] @ I_b @ dcm_OT[2]
     return out
 
+
+
+#: The gravity-gradient-only cases of seed 001 sec. 3.4 (ssp/<case>.ssp, 20 orbits each)
+GG_CASES = ("envisat_gg_case1", "envisat_gg_case1_body", "envisat_gg_case2", "envisat_gg_2013",
+            "flat_satellite_gg")
+
+
+def gg_analysis(d, inertia):
+    """Bounded or not (docs/envisat.md, the sec. 3.4 table): K_NI(0) against the range of U_NI, the
+    angle of Z_b from nadir over the run, and the drift of the Jacobi integral K_NI + U_NI."""
+    att = attitude_in_orbit_frame(d, inertia)
+    R_NT = _quat_to_dcm_np(np.stack([d[f"target.q_TN_{c}"] for c in "wxyz"], 1))
+    r = np.stack([d[f"target.r_TN_N.{c}"] for c in "xyz"], 1)
+    zb_N = R_NT[:, :, 2]
+    nadir = -r / np.linalg.norm(r, axis=1)[:, None]
+    ang = np.degrees(np.arccos(np.clip(np.abs(np.sum(zb_N * nadir, 1)), -1.0, 1.0)))
+    E = d["target.K_NI_J"] + d["target.U_NI_J"]
+    n0 = float(att[0, 5])
+    du = energy.potential_ni_range(*inertia, n0)[2]
+    return {"k_ni0_j": float(d["target.K_NI_J"][0]), "du_range_j": float(du),
+            "above_range": bool(d["target.K_NI_J"][0] > du),
+            "zb_nadir_min_deg": float(np.min(ang)), "zb_nadir_max_deg": float(np.max(ang)),
+            "jacobi_ptp_rel": float(np.ptp(E) / d["target.K_NI_J"][0]), "orbits": float(
+                (d["time"][-1] - d["time"][0]) * n0 / (2 * math.pi))}
 
 
 def decay_analysis(d):
@@ -319,6 +344,76 @@ def _inertia_of(results_dir: Path):
     return I_ENVISAT
 
 
+def flatten(d, prefix=""):
+    """Nested dicts and lists -> flat {key: scalar}, keys lower-case [a-z0-9_.-] (numbers.md)."""
+    import re
+    out = {}
+    items = d.items() if isinstance(d, dict) else enumerate(d)
+    for k, v in items:
+        key = re.sub(r"[^a-z0-9_.-]", ".", f"{prefix}{k}".lower())
+        if isinstance(v, (dict, list, tuple)):
+            out.update(flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def derived(res):  # noqa: C901
+    """The factor chain of docs/envisat.md from the analysis (axis 1, the spin axis)."""
+    r = res["readings"]
+    t_ex59 = r["exact/paper_eq59"]["Tdot_ms_day_T0_paper"][0]
+    t_p63 = r["seed001_eq63/paper_eq59"]["Tdot_ms_day_T0_paper"][0]
+    t_exmean = r["exact/sim_mean_abs"]["Tdot_ms_day_T0_paper"][0]
+    t_exrms = r["exact/sim_rms"]["Tdot_ms_day_T0_paper"][0]
+    t_exrms_mid = r["exact/sim_rms"]["Tdot_ms_day_T_mid"][0]
+    fit = res["fit"]["Tdot_ms_per_day"]
+    ax = res["omega_dir_T_end"]
+    return {"derived.factor_pairing": t_ex59 / t_p63, "derived.factor_mean_field": t_exmean / t_ex59,
+            "derived.factor_rms": t_exrms / t_exmean, "derived.factor_t_mid": t_exrms_mid / t_exrms,
+            "derived.factor_paper_pairing_vs_printed": t_p63 / TDOT_PAPER_MS_DAY[0],
+            "derived.factor_product": fit / TDOT_PAPER_MS_DAY[0],
+            "derived.fit_vs_exact_rms_mid": fit / t_exrms_mid - 1.0,
+            "derived.fit_vs_sommer": fit / OBSERVED["sommer_2017_ms_day"] - 1.0,
+            "derived.fit_over_kucharski": fit / OBSERVED["kucharski_2014_ms_day"],
+            "derived.tensor_scale_for_sommer": OBSERVED["sommer_2017_ms_day"] / fit,
+            "derived.rms2_over_mean2_transverse": (res["B_rms_uT"][1] / res["B_mean_abs_uT"][1]) ** 2,
+            "derived.mean_field_over_eq59_x": res["B_mean_abs_uT"][0] / B_MEAN_PAPER[0] / 1e6,
+            "derived.mean_field_over_eq59_yz": 0.5 * (res["B_mean_abs_uT"][1] + res["B_mean_abs_uT"][2])
+            / B_MEAN_PAPER[1] / 1e6,
+            "derived.k_drop_j": res["K_start_J"] - res["K_end_J"],
+            "derived.tau1_rms_years": r["exact/sim_rms"]["tau_days"][0] / 365.25,
+            "derived.spin_axis_off_xb_rad": math.asin(min(1.0, math.hypot(ax[1], ax[2])))}
+
+
+def write_study_file(res, path: Path, wall_s: float):
+    """The analysis as a study file of the numbers contract (command: re-run the case, re-analyse)."""
+    import subprocess
+    from datetime import datetime, timezone
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
+                                text=True, check=True).stdout.strip() or "unknown"
+    except (OSError, subprocess.CalledProcessError):
+        commit = "unknown"
+    values = flatten(res)
+    values.update(flatten(OBSERVED, "observed."))
+    values.update(derived(res))
+    summ = REPO / "results" / "envisat" / "summary.json"
+    if summ.is_file():
+        sd = json.loads(summ.read_text())
+        for k in ("wall_time_s", "us_per_step", "steps", "real_time_factor"):
+            if isinstance(sd.get(k), (int, float)):
+                values[f"run.{k}"] = sd[k]
+    doc = {"study": path.stem,
+           "command": ["tools/envisat_report.py", "--run", "--data", f"docs/data/{path.name}"],
+           "description": "the 20-day Envisat co-simulation (seed 001 sec. 4.4: ssp/envisat.ssp) and its "
+                          "analysis: mean field, decay times, spin-period growth, and the five gravity-gradient cases of sec. 3.4 "
+                          "(20 orbits each); 2-6 minutes (the 1.7e6 steps of the 20-day run, machine load)",
+           "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+           "commit": commit, "wall_s": round(wall_s, 1), "values": values}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(doc, indent=1) + "\n")
+
+
 def _fmt(v):
     return ", ".join(f"{x:.4g}" for x in v)
 
@@ -330,12 +425,52 @@ def main(argv=None) -> int:
     p.add_argument("--gg", action="append", default=[], metavar="DIR",
                    help="results folder of a gravity-gradient-only case: draw its U_GG and U_NI maps")
     p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--run", action="store_true",
+                   help="first run the 20-day case (orchestrator/run.py ssp/envisat.ssp, about 1-2 minutes) "
+                        "into the folder of CSV (default results/envisat)")
+    p.add_argument("--data", metavar="JSON",
+                   help="also write the numbers as a study file of docs/numbers contract (flat values), "
+                        "e.g. docs/data/envisat_run.json")
     args = p.parse_args(argv)
+    t0 = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.run:
+        ssp = REPO / "ssp" / "envisat.ssp"
+        if not ssp.is_file():
+            p.error(f"{ssp} is missing: run make ssp first")
+        sys.path.insert(0, str(REPO))
+        from orchestrator import run as run_mod
+        rc = run_mod.main([str(ssp), "--no-plots", "--no-report", "--output-dir", str(Path(args.csv).parent)])
+        if rc != 0:
+            print(f"error: the envisat run ended with exit status {rc}", file=sys.stderr)
+            return rc
+        for case in GG_CASES:                  # sec. 3.4: gravity gradient only, 20 orbits each
+            gssp = REPO / "ssp" / f"{case}.ssp"
+            if not gssp.is_file():
+                p.error(f"{gssp} is missing: run make ssp first")
+            rc = run_mod.main([str(gssp), "--no-plots", "--no-report", "--quiet",
+                               "--output-dir", str(REPO / "results" / case)])
+            if rc != 0:
+                print(f"error: the {case} run ended with exit status {rc}", file=sys.stderr)
+                return rc
+            if str(REPO / "results" / case) not in args.gg:
+                args.gg.append(str(REPO / "results" / case))
+    if not Path(args.csv).is_file():
+        p.error(f"{args.csv} not found: run python orchestrator/run.py ssp/envisat.ssp first, or pass --run")
     d = read_results(args.csv)
     res = decay_analysis(d)
     (out / "envisat.json").write_text(json.dumps(res, indent=2) + "\n")
+    gg = {}
+    for g in args.gg:
+        gd = Path(g)
+        gg[gd.name] = gg_analysis(read_results(gd / "results.csv"), _inertia_of(gd))
+        a_ = gg[gd.name]
+        print(f"{gd.name}: K_NI(0) {a_['k_ni0_j']:.4g} J vs range {a_['du_range_j']:.4g} J; Z_b from nadir "
+              f"{a_['zb_nadir_min_deg']:.1f} .. {a_['zb_nadir_max_deg']:.1f} deg; ptp(K_NI + U_NI)/K_NI "
+              f"{a_['jacobi_ptp_rel']:.2g}")
+    if args.data:
+        write_study_file(dict(res, gg=gg), Path(args.data), time.perf_counter() - t0)
     print(f"run: {res['span_days']:.2f} days, {res['rows']} rows; |omega| {res['omega_norm_deg_s_start_end'][0]:.4f} -> "
           f"{res['omega_norm_deg_s_start_end'][1]:.4f} deg/s; T0 = {res['T0_sim_s']:.3f} s")
     print(f"mean |B| along body axes [uT]: {_fmt(res['B_mean_abs_uT'])} (paper eq 59: 9.1, 17.9, 17.9); "

@@ -74,8 +74,9 @@ def study_doc(rows, figs, elapsed, md_path, command, root):
             values[f"figures.{k}"] = Path(figs[k]).resolve().relative_to(md_path.parent.resolve()).as_posix()
     return {"study": "validation", "command": list(command),
             "description": "docs/validation.md: every published number of seeds 000 and 001 against ours, "
-                           "like for like and in our configuration (orchestrator/validate.py; about 1 min, "
-                           "plus the full case runs with --run-full-cases, about 10 min)",
+                           "like for like and in our configuration (orchestrator/validate.py: about 2 min "
+                           "from stored runs; the command's --run-full-cases first runs ariane4(_paper), "
+                           "ariane5(_paper) and envisat to their ends, about 15 min in all, ariane5 most)",
             "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
             "commit": _commit(root), "wall_s": round(elapsed, 1), "values": values}
 

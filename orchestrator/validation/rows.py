@@ -235,6 +235,18 @@ def _seed000_extra_rows():
                     explanation="The torque goes with B²: half the field is a quarter of the torque, so the "
                     "time is multiplied by four (eq 77's factor 1 − ¾ sin²ε_θ = ¼ at 90°), not divided "
                     "as the text says."))
+    # sec. III.C.1: the inaccuracies chi_cm from the sensor accuracies
+    rows.append(Row("χ_cm for range (seed 000 §IV.C.1): 'a few centimeters or less at 10 m'", 0.001, 0.01 / 10.0,
+                    tol=0.05, explanation="1 cm at the 10 m baseline distance, as the text reasons."))
+    rows.append(Row("χ_cm for attitude (seed 000 §IV.C.1): '1 degree or less'", 0.003, 1.0 / 360.0, tol=0.1,
+                    explanation="1° of a full turn, 0.28 %, printed to one digit; the text gives no formula."))
+    # sec. IV.D: the orbital period as printed, tau = 2 pi R^3 / mu (dimensionally s^2)
+    R700 = 6378.137e3 + 700e3
+    rows.append(Row("orbital period τ_⊕ = 2πR³/μ as printed (seed 000 §IV.D), 700 km: 'of the order of one hour'",
+                    "≈ 1 h", f"{2 * math.pi * math.sqrt(R700 ** 3 / 398600.44e9) / 3600:.2f} h with 2π√(R³/μ)",
+                    like=f"{2 * math.pi * R700 ** 3 / 398600.44e9:.3g} s² (not a time)", status="fail",
+                    explanation="The printed formula lacks the square root; with it the period is of the order "
+                    "of an hour in LEO (and a day in GEO) as the text says."))
     # eq 70: the Ariane-4 H10 tensor; the paper's tank geometry is in its refs [22, 48], not here
     M = np.diag(tf.magnetic_tensor(tf.ariane4_h10_model()))
     rows.append(Row("Ariane-4 tensor M_xx = M_yy (seed 000 eq 70) [S m^4]", 5.908e6, float(M[0]),
@@ -314,6 +326,18 @@ def _envisat_rows():
                         explanation="The only n²(a I_max + c I_min) with a, c multiples of ½ that rounds to "
                         "both printed thresholds (tests/test_energy.py); it gives the two ratios "
                         "1.5(1 + r)/(1 − r), r = I_min/I_max, but nothing in the paper derives it."))
+    # eq 69 (appendix A) against eq 64, R I R^T, at one attitude
+    Rz = np.array(en.dcm_OT_euler132(0.3, 0.7, 1.1))
+    I0 = Rz @ np.diag(I) @ Rz.T
+    ps, th, ph = 0.3, 0.7, 1.1
+    c, s_ = math.cos, math.sin
+    printed = (I[0] * c(th) * c(ph) * (c(ph) * s_(th) * c(ps) + s_(ph) * s_(ps)) - I[1] * s_(ph) * c(ps) * c(th)
+               + I[2] * s_(ph) * c(th) * (s_(ph) * s_(th) * c(ps) - c(ph) * s_(ps)))
+    rows.append(Row("I_x0y0 of seed 001 eq 69 as printed vs eq 64 (R I Rᵀ), Envisat, (ψ, θ, φ) = (0.3, 0.7, 1.1) rad "
+                    "[kg m²]", float(I0[0, 1]), float(I0[0, 1]), like=printed, tol=1e-9,
+                    explanation="The I_yy term is printed −I_yy sin φ cos ψ cos θ; eq 64 gives −I_yy sin θ cos ψ "
+                    "cos θ ('ours', tests/test_energy.py). The 'paper' column here is eq 64, the paper's own "
+                    "definition."))
     # eq 58 and the conductive mass of sec. 4.4
     box = np.diag(tf.magnetic_tensor(tf.box_shell((4.0, 4.0, 4.0), 0.3e-3)))
     env = np.diag(tf.magnetic_tensor(tf.envisat_model()))
@@ -463,6 +487,16 @@ def rows_envisat() -> list:
     d = json.loads(f.read_text())
     fit, obs = d["fit"], d["observed"]
     w0, w1 = d["omega_norm_deg_s_start_end"]
+    if str(ROOT / "tools") not in sys.path:
+        sys.path.insert(0, str(ROOT / "tools"))
+    from envisat_report import derived
+    fc = derived(d)
+    ff = ROOT / "docs" / "data" / "envisat_field.json"
+    scale = ""
+    if ff.is_file():
+        fv = json.loads(ff.read_text())["values"]
+        scale = (f" by {fv['paper_over_baseline.x']:.3f} (X_b) and {fv['paper_over_baseline.yz']:.3f} (Y_b, Z_b) "
+                 "of the ppigrf study")
     ax_end = d["omega_dir_T_end"]
     rows = [
         Row("Envisat initial spin period [s] vs the SLR observation of 2013-09-25 (SEED-NOTES)",
@@ -471,9 +505,8 @@ def rows_envisat() -> list:
             "components, docs/physics/energy.md): the paper's 2.67 deg/s against the observation"),
         Row("Envisat mean |B| along body x [µT] (seed 001 eq 59)", d["B_mean_paper_uT"][0],
             d["B_mean_abs_uT"][0], tol=0.05, explanation="IGRF-14 along our orbit. The paper's eq 59 is "
-            "ours scaled by 0.93 on all three axes alike (same y/x ratio); no choice of model, epoch, "
-            "orbit plane, altitude, window or statistic tested gives that: docs/envisat.md, "
-            "docs/data/envisat_field.json"),
+            f"ours scaled uniformly{scale} (same y/x ratio); no choice of model, epoch, orbit plane, "
+            "altitude, window or statistic tested gives that: docs/envisat.md, docs/data/envisat_field.json"),
         Row("Envisat mean |B| along body y, z [µT] (seed 001 eq 59)", d["B_mean_paper_uT"][1],
             0.5 * (d["B_mean_abs_uT"][1] + d["B_mean_abs_uT"][2]), tol=0.05, explanation="as above"),
         Row("Figure 16: the rate about X_b dominates and decreases", "trend",
@@ -483,13 +516,17 @@ def rows_envisat() -> list:
             "(docs/envisat/body_rates.png)."),
         Row("Envisat spin-period growth Ṫ fitted from the simulated period [ms/day] vs seed 001 eq 63 (axis 1)",
             d["Tdot_paper_ms_day"][0], fit["Tdot_ms_per_day"], tol=0.10,
-            explanation="the simulation equals the exact decay law with the run's own RMS field to 0.01 %; "
-            "the factor 1.46 is the paper's index pairing (0.94), our 7 % stronger mean field (1.15), RMS vs "
-            "mean |B| (Joule power goes with B², 1.31) and the mid-run period (1.03): docs/envisat.md"),
+            explanation=f"the simulation equals the exact decay law with the run's own RMS field to "
+            f"{fc['derived.fit_vs_exact_rms_mid']:+.2%}; the factor {fc['derived.factor_product']:.3f} is the "
+            f"exact pairing against the paper's ({fc['derived.factor_pairing']:.3f}), our stronger mean field "
+            f"({fc['derived.factor_mean_field']:.3f}), RMS vs mean |B| (Joule power goes with B², "
+            f"{fc['derived.factor_rms']:.3f}), the mid-run period ({fc['derived.factor_t_mid']:.3f}) and the "
+            f"eq-63 reading against the printed value ({fc['derived.factor_paper_pairing_vs_printed']:.4f}): "
+            "docs/envisat.md"),
         Row("Envisat Ṫ vs observation (Sommer et al. 2017) [ms/day]", obs["sommer_2017_ms_day"],
             fit["Tdot_ms_per_day"], tol=0.10, kind="check",
-            explanation="not a paper number: 16 % above the 2013–2017 observed mean (75.0 ± 0.9); one "
-            "20-day window from an assumed attitude and orbit plane, no J2 node drift"),
+            explanation=f"not a paper number: {fc['derived.fit_vs_sommer']:.0%} above the 2013–2017 observed "
+            "mean (75.0 ± 0.9); one 20-day window from an assumed attitude and orbit plane, no J2 node drift"),
         Row("Envisat Ṫ vs observation (Kucharski et al. 2014, quoted by seed 001) [ms/day]",
             obs["kucharski_2014_ms_day"], fit["Tdot_ms_per_day"], tol=0.10,
             explanation="the paper calls its eq 63 (59.6, 38.9, 251.1 ms/day) 'consistent' with this "
@@ -509,7 +546,8 @@ def _claims(case, s):
     f = ROOT / "results" / case / "results.csv"
     if s is None or not f.is_file():
         return None
-    cols = [f"controller.F1_N.{c}" for c in "xyz"] + [f"controller.F2_N.{c}" for c in "xyz"] + \
+    cols = [f"target.F_tc_N.{c}" for c in "xyz"] + [f"target.T_tc_N.{c}" for c in "xyz"] + \
+           [f"controller.F1_N.{c}" for c in "xyz"] + [f"controller.F2_N.{c}" for c in "xyz"] + \
            [f"controller.T_man_C.{c}" for c in "xyz"] + [f"target.omega_TN_T.{c}" for c in "xyz"] + \
            [f"target.q_TN_{c}" for c in "wxyz"] + [f"target.r_TN_N.{c}" for c in "xyz"] + \
            ["target.a_m", "target.e", "target.i_deg", "controller.distance_m", "controller.pointing_angle_deg"]
@@ -540,6 +578,9 @@ def _claims(case, s):
     r = np.sqrt(sum(d[f"target.r_TN_N.{c}"] ** 2 for c in "xyz"))
     near = r < np.quantile(r, 0.1)
     out["F_perigee_over_mean"] = float(np.mean((F1 + F2)[near]) / np.mean(F1 + F2))
+    Ftc = np.sqrt(sum(d[f"target.F_tc_N.{c}"] ** 2 for c in "xyz"))
+    Ttc = np.sqrt(sum(d[f"target.T_tc_N.{c}"] ** 2 for c in "xyz"))
+    out["Ftc_med_mN"], out["Ttc_med_mNm"] = 1e3 * float(np.median(Ftc[late])), 1e3 * float(np.median(Ttc[late]))
     out["dist_max_err_m"] = float(np.max(np.abs(d["controller.distance_m"][late] - 10.0)))
     out["point_max_deg"] = float(np.max(d["controller.pointing_angle_deg"][late]))
     return out
@@ -622,6 +663,10 @@ def rows_cases(work_dir=None, run_short=True) -> list:
                         f"{cl['T_max_mNm']:.3g} mN·m", like=lk, status="fail" if lost else None,
                         explanation="'ours': our gains; the torque is far below the paper's statement."
                         if case == "ariane4" else "'ours': our gains."))
+        rows.append(Row(f"{case}: magnetic force and torque on the chaser 'of the order of millinewtons and "
+                        "millinewtons per meter' (seed 000 §III.B)", "trend",
+                        f"median |F_tc| {cl['Ftc_med_mN']:.3g} mN, |T_tc| {cl['Ttc_med_mNm']:.3g} mN·m (after day 1)",
+                        like=lk, status="fail" if lost else None, explanation="'ours': our gains and formation."))
         rows.append(Row(f"Figure {9 if case == 'ariane4' else 13}: the distance-keeping forces consume most",
                         "trend", f"shares of ∫|F| dt and ∫|T|/d_th dt: F_mc1 {cl['share_F1']:.0%}, F_mc2 "
                         f"{cl['share_F2']:.0%}, torque {cl['share_T']:.0%}", like=lk,
