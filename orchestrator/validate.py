@@ -11,7 +11,8 @@ sphere2d case is run perturbed about its equilibrium (1 cm along the line of sig
 pointing) to fit the frequencies and damping of eps_r and eps_theta (``perturbation_runs``).
 Paper values are typed from the papers here; our values are always computed (or read from
 ``results/<case>/summary.json`` for the long case runs, "not run" when absent;
-``--run-full-cases`` runs them first: ariane4, ariane4_paper, ariane5, ariane5_paper and envisat,
+``--run-full-cases`` runs them first: ariane4, ariane4_paper, ariane5, ariane5_paper, and the Envisat
+study ``tools/envisat_report.py --run`` (envisat and the five sec. 3.4 cases),
 about 15 minutes, most of it ariane5's 119 days).  Beside the paper's value each row has the like-for-like value (the paper's
 law, gains, inputs and reading) and ours where our configuration differs; the status judges the
 like-for-like value.  The rows go to the study file docs/data/validation.json (the numbers
@@ -59,13 +60,15 @@ __all__ = ["Row", "rows_static", "rows_cosim", "rows_cases", "build", "main", "G
            "Variant", "case_parameters", "_grid_behaviour"]   # the last: for tests/test_stability_grid.py
 
 
-#: The full case runs behind the case rows (results/<case>/), in the order --run-full-cases runs them
-FULL_CASES = ("ariane4_paper", "ariane5_paper", "ariane4", "envisat", "ariane5")
+#: The full case runs behind the case rows (results/<case>/), in the order --run-full-cases runs them;
+#: then the Envisat study (tools/envisat_report.py --run: the 20-day run and the five sec. 3.4 cases)
+FULL_CASES = ("ariane4_paper", "ariane5_paper", "ariane4", "ariane5")
 
 
-def run_full_cases(cases=FULL_CASES) -> None:
-    """Run each case to its stop condition into results/<case>/ (run.py, progress bar on stderr)
-    and re-analyse the Envisat run (tools/envisat_report.py -> docs/envisat/envisat.json)."""
+def run_full_cases(cases=FULL_CASES, envisat=True) -> None:
+    """Run each case to its stop condition into results/<case>/ (run.py, progress bar on stderr),
+    then the Envisat study (tools/envisat_report.py --run --data docs/data/envisat_run.json, which
+    rewrites docs/envisat/envisat.json and its maps): the Envisat rows read both."""
     from orchestrator import run as run_mod
     for k, case in enumerate(cases, 1):
         ssp = ROOT / "ssp" / f"{case}.ssp"
@@ -75,10 +78,14 @@ def run_full_cases(cases=FULL_CASES) -> None:
         rc = run_mod.main([str(ssp), "--no-plots", "--no-report", "--output-dir", str(ROOT / "results" / case)])
         if rc not in (0, 3):           # 3: a failure condition ended the run (the _paper cases do)
             raise SystemExit(f"validate.py: the {case} run ended with exit status {rc}")
-    if "envisat" in cases:
+    if envisat:
+        print("[envisat] python tools/envisat_report.py --run --data docs/data/envisat_run.json",
+              file=sys.stderr, flush=True)
         sys.path.insert(0, str(ROOT / "tools"))
         import envisat_report
-        envisat_report.main([str(ROOT / "results" / "envisat" / "results.csv"), "--no-plots"])
+        rc = envisat_report.main(["--run", "--data", str(ROOT / "docs" / "data" / "envisat_run.json")])
+        if rc != 0:
+            raise SystemExit(f"validate.py: the Envisat study ended with exit status {rc}")
 
 
 def build(md_path=ROOT / "docs" / "validation.md", fig_dir=ROOT / "docs" / "validation",
@@ -121,7 +128,8 @@ def main(argv=None) -> int:
     ap.add_argument("--data", default=None, help="the data file the report is rendered from (default: "
                     "data/validation.json beside --out, i.e. docs/data/validation.json)")
     ap.add_argument("--run-full-cases", action="store_true",
-                    help="first run " + ", ".join(FULL_CASES) + " to their stop conditions into results/ "
+                    help="first run " + ", ".join(FULL_CASES) + " to their stop conditions into results/, then "
+                    "the Envisat study (tools/envisat_report.py --run) "
                     "(about 15 minutes; without it their rows read the stored results/<case>/summary.json "
                     "or say 'not run')")
     a = ap.parse_args(argv)

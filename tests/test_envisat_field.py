@@ -48,3 +48,24 @@ def test_stored_study_file_follows_the_contract():
     assert all(isinstance(x, (int, float, str, bool)) or x is None for x in v.values())
     # the finding docs/envisat.md states: the paper's eq 59 is ours scaled uniformly (~0.93)
     assert v["paper_over_baseline.x"] == pytest.approx(v["paper_over_baseline.yz"], rel=0.01)
+
+
+def test_envisat_run_study_file_follows_the_contract_and_its_factor_chain_closes():
+    """docs/data/envisat_run.json (tools/envisat_report.py --run --data): flat lower-case values,
+    and the factor chain of docs/envisat.md multiplies out to the fitted T-dot over 59.6 ms/day
+    (each factor is a ratio of the stored readings; the chain ends at the exact RMS reading, the
+    fit differs from it by derived.fit_vs_exact_rms_mid)."""
+    import re
+    d = json.loads((ROOT / "docs" / "data" / "envisat_run.json").read_text())
+    assert d["study"] == "envisat_run" and d["command"][0] == "tools/envisat_report.py"
+    v = d["values"]
+    assert all(re.fullmatch(r"[a-z0-9_.-]+", k) for k in v)
+    assert all(isinstance(x, (int, float, str, bool)) or x is None for x in v.values())
+    chain = 1.0
+    for k in ("pairing", "mean_field", "rms", "t_mid", "paper_pairing_vs_printed"):
+        chain *= v[f"derived.factor_{k}"]
+    assert chain * (1.0 + v["derived.fit_vs_exact_rms_mid"]) == pytest.approx(v["derived.factor_product"], rel=1e-12)
+    assert v["derived.factor_product"] == pytest.approx(v["fit.tdot_ms_per_day"] / 59.6, rel=1e-12)
+    for c in ("envisat_gg_case1", "envisat_gg_case1_body", "envisat_gg_case2", "envisat_gg_2013",
+              "flat_satellite_gg"):
+        assert v[f"gg.{c}.jacobi_ptp_rel"] < 1e-9                # Jacobi integral conserved (eq 32)

@@ -89,7 +89,7 @@ def rows_static(ssp_sphere=ROOT / "ssp" / "sphere2d") -> tuple[list, dict]:
                                  ("τ_c", 83, ex.tau_c, p.tau_c)):
         rows.append(Row(f"{name} (eq {eq}) [s], sphere example: case file vs eq {eq}", mine, case,
                         tol=2e-4, kind="check", explanation=f"The paper prints no value. 'paper' column: eq {eq} written with "
-                        "R, e, σ (characteristic_times); 'ours': the 2D model's form from the case's "
+                        "R, e, σ (characteristic_times); 'like for like': the 2D model's form from the case's "
                         "tensor and |m_c| (linear2d), the SSP stores m_t, I_t to 5 digits."))
     # roots
     r = linear2d.roots(p)
@@ -514,6 +514,9 @@ def rows_envisat() -> list:
             f"|ω| {w0:.4f} → {w1:.4f} deg/s", status="trend" if (ax_end[0] > 0.99 and w1 < w0) else "fail",
             explanation="The other two components oscillate about zero with the field along the orbit "
             "(docs/envisat/body_rates.png)."),
+    ]
+    rows += _gg_rows()
+    rows += [
         Row("Envisat spin-period growth Ṫ fitted from the simulated period [ms/day] vs seed 001 eq 63 (axis 1)",
             d["Tdot_paper_ms_day"][0], fit["Tdot_ms_per_day"], tol=0.10,
             explanation=f"the simulation equals the exact decay law with the run's own RMS field to "
@@ -532,6 +535,43 @@ def rows_envisat() -> list:
             explanation="the paper calls its eq 63 (59.6, 38.9, 251.1 ms/day) 'consistent' with this "
             "36.7 ms/day; both the paper's model and ours are 1.6 to 2.4 times faster"),
     ]
+    return rows
+
+
+def _gg_rows() -> list:
+    """Seed 001 sec. 3.4, Figs 5-8, 10-14: bounded or unbounded under the gravity gradient alone, from
+    the five 20-orbit runs of docs/data/envisat_run.json (tools/envisat_report.py --run)."""
+    f = ROOT / "docs" / "data" / "envisat_run.json"
+    v = json.loads(f.read_text())["values"] if f.is_file() else {}
+    if "gg.envisat_gg_case1.k_ni0_j" not in v:
+        return [Row("seed 001 §3.4 bounded / unbounded examples (Figs 5–14)", "trend", "not run", like="not run",
+                    status="not run", explanation="run python tools/envisat_report.py --run --data "
+                    "docs/data/envisat_run.json")]
+    g = lambda c, k: v[f"gg.{c}.{k}"]  # noqa: E731
+    def desc(c):
+        return (f"K_NI(0) = {g(c, 'k_ni0_j'):.4g} J vs range {g(c, 'du_range_j'):.4g} J; Z_b {g(c, 'zb_nadir_min_deg'):.1f}° "
+                f"… {g(c, 'zb_nadir_max_deg'):.1f}° from nadir over {g(c, 'orbits'):.0f} orbits")
+    rows = []
+    ok1, okb = g("envisat_gg_case1", "zb_nadir_max_deg") < 45.0, g("envisat_gg_case1_body", "zb_nadir_max_deg") < 45.0
+    rows.append(Row("Figures 5–6: Envisat case 1 stays bounded about the equilibrium (gravity gradient only)",
+                    "bounded", desc("envisat_gg_case1_body"), like=desc("envisat_gg_case1"),
+                    status="trend" if ok1 else "fail",
+                    explanation="'like for like': the printed rates read as ω_bi in orbital components (our "
+                    "reading 4, the one the 2013 geometry fixes): K_NI above the range of U_NI, the attitude leaves "
+                    "the well. 'ours' here: the rates read in body axes, which gives the paper's picture "
+                    f"({'bounded' if okb else 'not bounded'}). docs/envisat.md"))
+    for case, figs, name in (("envisat_gg_case2", "7–8", "Envisat case 2"),
+                             ("envisat_gg_2013", "10–11", "Envisat 2013 state")):
+        unb = g(case, "above_range") and g(case, "zb_nadir_max_deg") > 80.0
+        rows.append(Row(f"Figures {figs}: {name} moves unbounded", "unbounded", desc(case),
+                        status="trend" if unb else "fail", explanation="K_NI far above the range of U_NI; Z_b "
+                        "sweeps from near nadir to the orbit plane."))
+    flat_ok = g("flat_satellite_gg", "zb_nadir_max_deg") < 45.0
+    rows.append(Row("Figures 13–14: flat satellite stays near the minimum of U_GG (K_NI 0.029 J < 0.036 J)",
+                    "bounded", desc("flat_satellite_gg"), status="trend" if flat_ok else "fail",
+                    explanation="Eq 45's inertia is not a rigid body; the case runs the disc diag(5000, 5000, "
+                    "10000) with the paper's rates, whose K_NI is far above its range; the paper's own 0.029 J "
+                    "is above the true range too (the flat-satellite K_NI row)."))
     return rows
 
 
