@@ -329,3 +329,69 @@ def test_compiled_type_errors_leave_the_state_alone():
     with pytest.raises(TypeError, match="out_type"):
         _ccontroller.Controller((1.0, 0.0, 0.0), 10.0, 0.0, 0, 0, 1402.0, g.ControllerParams().inertia_C,
                                 (1.0,) * 5, 0.0, 0, 1.65, 0.0, dict)
+
+
+def outcome_valid(ctrl, t, h, s, valid):
+    """bits() of a step with the measurement flag ``valid`` (False: Controller.hold)."""
+    try:
+        out = ctrl.step(t, h, s, valid)
+    except (ValueError, ZeroDivisionError) as exc:
+        return type(exc), str(exc)
+    assert type(out) is StepOutput
+    return bits(out)
+
+
+def test_held_samples_bit_identical():
+    """Invalid measurements (issue 19 point 4, src/sensor_fmu): runs over every switch
+    combination with about one sample in three invalid, in runs of one to four, the first
+    sample of some runs invalid (nothing to hold yet): every output and the final states equal
+    bit for bit, the compiled hold ran (status 0), and a held sample draws nothing (the random
+    stream is that of the valid samples alone)."""
+    rng = random.Random(SEED + 11)
+    n_held = n_held_compiled = 0
+    for c, params in enumerate(COMBOS):
+        fast, ref = Controller(params, core="compiled"), Controller(params, core="python")
+        valid_only = Controller(params, core="python")
+        hs = STEP_SIZES[c % len(STEP_SIZES)]
+        t = (0.0, 1234.5, 3.0e6)[c % 3]
+        pattern = [rng.random() > 0.35 for _ in range(STEPS_PER_RUN)]
+        if c % 5 == 0:
+            pattern[0] = False
+        for k, valid in enumerate(pattern):
+            h = hs[k % len(hs)]
+            s = random_sensed(rng, c * STEPS_PER_RUN + k, fast._axis_C)
+            got, want = outcome_valid(fast, t, h, s, valid), outcome_valid(ref, t, h, s, valid)
+            assert got == want, (params, k, valid)
+            if valid:
+                outcome_valid(valid_only, t, h, s, True)
+            else:
+                n_held += 1
+                n_held_compiled += fast._core.status == 0
+            t += h
+        assert bits(fast.get_state()) == bits(ref.get_state()), params
+        assert fast.get_state()[6] == valid_only.get_state()[6]      # same random stream
+    assert n_held >= 300 and n_held_compiled == n_held
+
+
+def test_held_sample_repeats_the_last_command():
+    """Independent of the reference's code: with no delay and no inaccuracy the executed
+    maneuver of a held sample equals the last valid sample's executed maneuver; the Delta-V
+    grows by |F1|/m h + |F2|/m h + |T|/(d_th m) h of that command; the error fields repeat;
+    with nothing to hold (first sample invalid) the maneuvers are zero."""
+    params = dict(COMBOS[0], delay_s=0.0, chi_cm=0.0)
+    for core in ("compiled", "python"):
+        ctrl = Controller(params, core=core)
+        first = ctrl.step(0.0, 1.0, random_sensed(random.Random(3), 0, ctrl._axis_C), False)
+        assert first.F_mc1_N == first.F_mc2_N == first.T_mc1_C == (0.0, 0.0, 0.0)
+        assert first.dv_printed == 0.0
+        s = random_sensed(random.Random(4), 2, ctrl._axis_C)
+        a = ctrl.step(1.0, 1.0, s)
+        b = ctrl.step(2.0, 0.5, s._replace(r_TN_N=(math.nan,) * 3), False)   # sensed not read
+        assert (b.F_mc1_N, b.F_mc2_N, b.T_mc1_C) == (a.F_mc1_N, a.F_mc2_N, a.T_mc1_C)
+        assert (b.eps_r, b.eps_theta, b.pointing_angle, b.chi) == (a.eps_r, a.eps_theta,
+                                                                   a.pointing_angle, a.chi)
+        m, dth = params["mass_kg"], params["d_th_m"]
+        n = lambda v: math.sqrt(sum(x * x for x in v))   # noqa: E731
+        step_dv = 0.5 * (n(a.F_mc1_N) / m + n(a.F_mc2_N) / m + n(a.T_mc1_C) / (dth * m))
+        assert b.dv_printed - a.dv_printed == pytest.approx(step_dv, rel=1e-12)
+        assert (b.t, b.h) == (2.0, 0.5)

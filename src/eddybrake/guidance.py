@@ -1067,7 +1067,7 @@ class Controller:
                               p.pointing_law, p.eps_r_dot_mode)
         return err, maneuvers(err, self._gains, p.mass_kg, p.desired_distance_m, self._inertia)
 
-    def step(self, t: float, h: float, sensed: Sensed) -> StepOutput:
+    def step(self, t: float, h: float, sensed: Sensed, valid: bool = True) -> StepOutput:
         """Sample at ``t`` [s] and return the maneuvers executed during ``[t, t + h]``.
 
         Parameters
@@ -1078,11 +1078,17 @@ class Controller:
             Length of the coming communication step [s], > 0 (may vary between calls).
         sensed : Sensed
             The sensed state at ``t``.
+        valid : bool
+            ``False``: the pose measurement of this sample is invalid (target out of the
+            sensor's field of view or range, src/sensor_fmu): :meth:`hold` runs instead and
+            ``sensed`` is not read.
 
         Returns
         -------
         StepOutput
         """
+        if not valid:
+            return self.hold(t, h)
         core = self._core
         if core is None:
             return self._step_reference(t, h, sensed)
@@ -1144,6 +1150,64 @@ class Controller:
             self._dv_printed, self._dv_combined))
         self._last = out
         return out
+
+    def hold(self, t: float, h: float) -> StepOutput:
+        """A sample without a valid measurement: no new command, the last one is held.
+
+        Nothing is computed from a sensed state and nothing is drawn (eq 46): no sample enters
+        the delay line, whose last sample holds on (its zero-order hold, eq 47), so the executed
+        maneuver over ``[t, t + h]`` is the delayed held signal of the last valid sample (zero
+        before the first) and the Delta-V of eq (42) goes on accumulating over it.  The error,
+        nominal-command and draw fields of the output repeat those of the last output (zeros
+        before the first step); ``t``, ``h``, the executed maneuvers and the Delta-V sums are
+        this step's.  Same time checks and bookkeeping as :meth:`step`; the compiled core's
+        ``hold`` is the C mirror of :meth:`_hold_reference` (tests/test_compiled_controller.py).
+        """
+        core = self._core
+        if core is None:
+            executed, dv_printed, dv_combined = self._hold_reference(t, h)
+        else:
+            held = core.hold(t, h)
+            if held is None:   # nonzero status, nothing changed: the reference raises its error
+                self._pull()
+                try:
+                    held = self._hold_reference(t, h)
+                finally:
+                    self._push()
+            executed, dv_printed, dv_combined = held
+        last = self._last
+        if last is None:
+            zero = (0.0, 0.0, 0.0)
+            errors = (0.0,) * 8 + (zero, zero, zero)
+            chi = (0.0,) * 5
+        else:
+            errors, chi = tuple(last[2:13]), last.chi
+        out = _tuple_new(StepOutput, (t, h) + errors + (
+            tuple(executed[0:3]), tuple(executed[3:6]), tuple(executed[6:9]), chi,
+            dv_printed, dv_combined))
+        self._last = out
+        return out
+
+    def _hold_reference(self, t: float, h: float) -> tuple[tuple[float, ...], float, float]:
+        """:meth:`hold` in Python: (executed 9 floats, Delta-V sums) with the state advanced;
+        the reference the compiled ``hold`` follows operation for operation."""
+        if not (isfinite(t) and isfinite(h) and h > 0.0):
+            raise ValueError(f"h must be > 0 s and t, h finite, got t={t!r}, h={h!r}")
+        t_next = self._t_next
+        if t_next is not None and t < t_next and t < t_next - 1e-9 * max(1.0, abs(t)):
+            raise ValueError(f"t must be >= {t_next} s (end of the previous step), got {t}")
+        p = self.params
+        line = self._delay
+        t1 = t + h
+        pieces = line.pieces(t, t1)
+        line.release(t1)
+        executed = hold_average(pieces, h)
+        dv_printed, dv_combined = delta_v(pieces, p.mass_kg, p.d_th_m)
+        self._dv_printed += dv_printed
+        self._dv_combined += dv_combined
+        self._t_next = t1
+        self._n_steps += 1
+        return executed, self._dv_printed, self._dv_combined
 
     @property
     def last_output(self) -> StepOutput | None:

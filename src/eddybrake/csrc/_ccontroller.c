@@ -13,7 +13,8 @@
  * inaccuracy draws are the caller's random.Random: `random` is its bound method, called five
  * times where the reference draws (after the checks that can fail, so a rejected step leaves the
  * stream alone as the reference does).  get_state()/set_state() move the evolving state in the
- * Python reference's format (DelayLine.get_state for the line). */
+ * Python reference's format (DelayLine.get_state for the line).  hold(t, h): a sample without a
+ * valid measurement (Controller._hold_reference): the last command held, no draws. */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
@@ -636,6 +637,56 @@ rejected:
     Py_RETURN_NONE;
 }
 
+/* Controller._hold_reference: a sample without a valid measurement (guidance.Controller.hold).
+ * No sensed state, no draws, no new sample: the line's last sample holds on.  Returns a new
+ * (executed 9-tuple, dv_printed, dv_combined) with the state advanced, Py_None (status != 0,
+ * nothing changed) or NULL (a Python error: argument types, memory). */
+static PyObject *Controller_hold(ControllerObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 2) {
+        PyErr_Format(PyExc_TypeError, "hold(t, h) takes 2 arguments, got %zd", nargs);
+        return NULL;
+    }
+    double t, h;
+    int status = ST_OK;
+    if (!exact_float(args[0], &t) || !exact_float(args[1], &h)) { status = ST_INPUT; goto rejected; }
+    if (!(isfinite(t) && isfinite(h) && h > 0.0)) { status = ST_TIME; goto rejected; }
+    if (self->has_t_next && t < self->t_next && t < self->t_next - 1e-9 * fmax(1.0, fabs(t))) {
+        status = ST_TIME;
+        goto rejected;
+    }
+    delay_line *line = &self->line;
+    double t1 = t + h;
+    if (!scratch_reserve(self, line->n + 1)) return NULL;
+    Py_ssize_t count;
+    status = delay_pieces(line, t, t1, self->dur, self->index, &count);
+    if (status) goto rejected;
+    double executed[WIDTH], dv_printed, dv_combined;
+    hold_average(line, self->dur, self->index, count, h, executed);
+    delta_v(line, self->dur, self->index, count, self->mass_kg, self->d_th_m, &dv_printed,
+            &dv_combined);
+    dv_printed = self->dv_printed + dv_printed;
+    dv_combined = self->dv_combined + dv_combined;
+    PyObject *exec_tuple = ebk_tuple_doubles(executed, WIDTH);
+    if (exec_tuple == NULL) return NULL;
+    PyObject *out = Py_BuildValue("(Ndd)", exec_tuple, dv_printed, dv_combined);
+    if (out == NULL) return NULL;
+
+    /* commit */
+    delay_release(line, t1);
+    self->dv_printed = dv_printed;
+    self->dv_combined = dv_combined;
+    self->has_t_next = 1;
+    self->t_next = t1;
+    self->n_steps++;
+    self->status = ST_OK;
+    return out;
+
+rejected:
+    self->status = status;
+    Py_RETURN_NONE;
+}
+
 static PyObject *optional_float(int has, double x)
 {
     if (has) return PyFloat_FromDouble(x);
@@ -809,6 +860,9 @@ static PyObject *Controller_get_len(ControllerObject *self, void *Py_UNUSED(clos
 static PyMethodDef Controller_methods[] = {
     {"step", (PyCFunction)(void (*)(void))Controller_step, METH_FASTCALL,
      "step(t, h, sensed, random) -> StepOutput, or None on a nonzero status (nothing changed)"},
+    {"hold", (PyCFunction)(void (*)(void))Controller_hold, METH_FASTCALL,
+     "hold(t, h) -> (executed 9-tuple, dv_printed, dv_combined), or None on a nonzero status: "
+     "a sample without a valid measurement, the last command held"},
     {"get_state", (PyCFunction)Controller_get_state, METH_NOARGS,
      "get_state() -> (t_next, n_steps, dv_printed, dv_combined, DelayLine state)"},
     {"set_state", (PyCFunction)Controller_set_state, METH_VARARGS,
