@@ -44,6 +44,7 @@ from eddybrake.vec import dcm_to_quat, mat_mul, mat_t_vec  # noqa: E402
 # FMUs' start values (docs/fmu_interface.md) and whose connections orchestrator/monolithic.py reads
 from fmu_common.cases import (AGORA, ARIANE4, COIL, DEG, LAWS, MU, chaser_attitude,  # noqa: E402,F401
                               chaser_behind, connections, coupled_parameters, quat4, target_state, vec3)
+from fmu_common.cases import sensor_connections  # noqa: E402
 
 # Failure conditions (run.py: the run stops, exit status 3) and warnings (reported once, the run
 # goes on) of every case, in the org.eddybrake.run annotation; docs/ssp.md, docs/errors.md.
@@ -157,6 +158,27 @@ SINGLE: dict[str, dict] = {
 }
 CASES.update({k: dict(v, system="target") for k, v in SINGLE.items()})
 
+# --- the pose sensors of seed 000 Table 1 (issue 19 point 4): ariane4 with a fourth FMU ---------
+# src/sensor_fmu between the bodies and the controller (fmu_common.cases.sensor_connections); all
+# else as ariane4 (the controller's chi_cm = 0.01 of eqs 44-46 stays: it stands for the actuators
+# too).  The presets and their readings of Table 1: eddybrake.sensors; docs/sensors.md.
+SENSOR_CASES = {"avgs": "AVGS (NASA)", "dragoneye": "DragonEye 3D Flash LIDAR (ASC)",
+                "tridar": "TriDAR (Neptec)", "vns": "VNS Flash LIDAR (Ball Aerospace)"}
+CASES.update({f"ariane4_{k}": dict(base="ariane4", sensor=k,
+                                   title=f"Ariane-4 H10 (as ariane4) sensed by the {v} pose sensor of seed 000 "
+                                         f"Table 1 (src/sensor_fmu)")
+              for k, v in SENSOR_CASES.items()})
+SENSOR_FILE = {"sensor": "PoseSensor.fmu"}
+SENSOR_RECORDED = {"sensor": [("valid", "1"), ("invalid_samples", "1"), ("samples", "1"), ("range_m", "m"),
+                              ("off_boresight_deg", "deg")],
+                   }
+# (the controller's own flags measurement_held / held_samples are FMI Integers, which the master
+# neither records nor evaluates: the warning reads the sensor's flag, which the controller receives)
+SENSOR_WARNING = [("sensor.valid < 0.5",
+                   "invalid pose measurement (target outside the sensor's field of view or range): the "
+                   "controller holds its last command")]
+SENSOR_SUMMARY = (("invalid_samples", "sensor.invalid_samples"), ("sensor_samples", "sensor.samples"))
+
 def resolve(name: str) -> dict:
     case = dict(CASES[name])
     if "base" in case:
@@ -198,12 +220,14 @@ FMU_FILES = {"controller": "PdController.fmu", "target": "TargetBody.fmu", "chas
 
 
 def ssd(name: str, case: dict) -> str:
-    conns = connections()
-    connectors: dict[str, dict[str, tuple[str, str]]] = {c: {} for c in FMU_FILES}
+    sensor = bool(case.get("sensor"))          # the pose sensor first: it senses at t for the controller
+    conns = sensor_connections() if sensor else connections()
+    files = dict(SENSOR_FILE, **FMU_FILES) if sensor else FMU_FILES
+    connectors: dict[str, dict[str, tuple[str, str]]] = {c: {} for c in files}
     for sc, sv, ec, ev, u in conns:
         connectors[sc][sv] = ("output", u)         # every connection: output -> input
         connectors[ec][ev] = ("input", u)
-    for comp, items in RECORDED.items():
+    for comp, items in list(RECORDED.items()) + (list(SENSOR_RECORDED.items()) if sensor else []):
         for v, u in items:
             connectors[comp].setdefault(v, ("output", u))
     used_units = sorted({u for c in connectors.values() for _, u in c.values()} | {"rad/s", "deg/s"})
@@ -218,7 +242,7 @@ def ssd(name: str, case: dict) -> str:
          f'    name="{name}" version="1.0">',
          f'  <ssd:System name="{name}" description="{escape(case["title"], {chr(34): "&quot;"})}">',
          "    <ssd:Elements>"]
-    for comp, fmu in FMU_FILES.items():
+    for comp, fmu in files.items():
         L.append(f'      <ssd:Component name="{comp}" source="resources/{fmu}" type="application/x-fmu-sharedlibrary">')
         L.append("        <ssd:Connectors>")
         for v, (kind, u) in connectors[comp].items():
@@ -245,17 +269,17 @@ def ssd(name: str, case: dict) -> str:
     L.append("        <eb:Run>")
     L.append(f'          <eb:Output interval="{case["output_interval_s"]!r}"/>')
     # the Gauss-Seidel order of the cycle controller -> bodies -> controller, named (docs/master.md)
-    L.append(f'          <eb:StepOrder components="{",".join(FMU_FILES)}"/>')
+    L.append(f'          <eb:StepOrder components="{",".join(files)}"/>')
     if case.get("goal"):
         expr, reason = case["goal"]
         L.append(f'          <eb:StopCondition kind="goal" expr="{escape(expr)}" reason="{escape(reason)}"/>')
-    for kind, items in (("failure", STOP_FAILURE), ("warning", STOP_WARNING)):
+    for kind, items in (("failure", STOP_FAILURE), ("warning", STOP_WARNING + (SENSOR_WARNING if sensor else []))):
         for expr, reason in items:
             L.append(f'          <eb:StopCondition kind="{kind}" expr="{escape(expr, {">": "&gt;"})}" '
                      f'reason="{escape(reason, {">": "&gt;"})}"/>')
     for key, var in (("omega_target_final_deg_s", "target.omega_norm_deg_s"),
                      ("delta_v_m_s", "controller.dv_sum_m_s"), ("delta_v_combined_m_s", "controller.dv_combined_m_s"),
-                     ("distance_final_m", "controller.distance_m")):
+                     ("distance_final_m", "controller.distance_m")) + (SENSOR_SUMMARY if sensor else ()):
         L.append(f'          <eb:Summary key="{key}" variable="{var}"/>')
     L.append("        </eb:Run>")
     L.append("      </ssc:Annotation>")
@@ -298,7 +322,7 @@ def write_case(name: str) -> Path:
     (folder / "SystemStructure.ssd").write_text(ssd(name, case))
     # every parameter set of a case is named after the case: an engine that applies one set by
     # name (ecos: init(parameter_set=...), `ecos simulate --parameterSet ariane4`) applies them all
-    for comp in ("target", "chaser", "controller"):
+    for comp in ("target", "chaser", "controller") + (("sensor",) if "sensor" in params else ()):
         (folder / "resources" / f"{comp}.ssv").write_text(ssv(name, params[comp]))
     return folder
 

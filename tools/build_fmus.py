@@ -3,7 +3,7 @@
     python tools/build_fmus.py [--out fmus/] [--no-shim] [--no-cross-check] [--script FILE ...]
                                [names...]
 
-``names`` are ``target``, ``chaser``, ``controller`` (default: all three).  A project FMU whose
+``names`` are ``target``, ``chaser``, ``controller``, ``sensor`` (default: all four).  A project FMU whose
 script does not exist yet is skipped with a message.  ``--script`` builds any other slave
 script (e.g. tests/fixtures/example_oscillator.py).  Each FMU gets ``src/eddybrake`` and
 ``src/fmu_common`` in its resources, units, ModelStructure, documentation and the FMI status

@@ -54,6 +54,7 @@ PROJECT_SCRIPTS = {
     "target": SRC / "target_fmu" / "target_body.py",
     "chaser": SRC / "chaser_fmu" / "chaser_body.py",
     "controller": SRC / "controller_fmu" / "pd_controller.py",
+    "sensor": SRC / "sensor_fmu" / "pose_sensor.py",
 }
 PROJECT_SCRIPTS3 = {name: script.with_name(script.stem + "_fmi3.py") for name, script in PROJECT_SCRIPTS.items()}
 

@@ -32,6 +32,7 @@ exercise the physics, <= 10 reference variables as the cross-check rules recomme
 * ``PdController``: a changing geometry - target and chaser on a circular orbit, the distance
   oscillating between 8.5 and 11.5 m, the coil axis swinging +-8 deg off the line of sight,
   the target tumbling at 10 deg/s about a fixed axis; analytic states and rates.
+* ``PoseSensor``: the same analytic formation, the sensor's default (paper chi) parameters.
 
 CLI::
 
@@ -350,10 +351,30 @@ def controller_scenario(md, stop_time: float = SCENARIO_STOP_S, step: float = 1.
     sv = _start_values(md)
     if [sv[k] for k in _vec("coil_axis_C")] != [1.0, 0.0, 0.0]:
         raise CrossCheckError("the controller scenario assumes the coil axis start value (1, 0, 0)")
-    mu = 398600.44e9
     R = math.hypot(*[sv[k] for k in _vec("r_TN_N")])
-    n = math.sqrt(mu / R ** 3)
     t = np.arange(0.0, stop_time + 0.5 * step, step)
+    cols = _formation(R, t)
+    cols["measurement_valid"] = np.ones_like(t)        # every sample valid (no sensor FMU)
+    for name in ["chaser_mass_kg"] + [f"chaser_inertia_C_{c}" for c in ("xx", "yy", "zz", "xy", "xz", "yz")] \
+            + _vec("coil_axis_C"):
+        cols[name] = np.full_like(t, sv[name])
+    return {"signals": _table(cols), "stop_time": stop_time, "step_size": step,
+            "outputs": ["F_man_N.x", "F_man_N.y", "T_man_C.z", "eps_r", "eps_r_dot", "eps_theta",
+                        "distance_m", "pointing_angle_deg", "eps_a_deg", "dv_sum_m_s"],
+            "notes": ("Scenario (analytic geometry): target and chaser on a circular equatorial "
+                      "orbit, the distance oscillating as 10 + 1.5 sin(2 pi t / 300 s) m, the coil "
+                      "axis swinging 8 deg sin(2 pi t / 200 s) off the line of sight, the target "
+                      "tumbling at 10 deg/s about its (1, 1, 1) axis; default controller "
+                      "parameters.  The error outputs at t + h are those of the state sensed at "
+                      "t (docs/fmu_interface.md).")}
+
+
+def _formation(R: float, t) -> dict:
+    """The analytic formation of the controller and sensor scenarios at times ``t`` (array):
+    ``time`` and the columns of the target's and the chaser's states (orbit radius ``R``)."""
+    import numpy as np
+    mu = 398600.44e9
+    n = math.sqrt(mu / R ** 3)
     d = 10.0 + 1.5 * np.sin(2.0 * math.pi * t / 300.0)
     d_dot = 1.5 * (2.0 * math.pi / 300.0) * np.cos(2.0 * math.pi * t / 300.0)
     delta = 2.0 * np.arcsin(d / (2.0 * R))
@@ -381,18 +402,28 @@ def controller_scenario(md, stop_time: float = SCENARIO_STOP_S, step: float = 1.
                  "q_CN_w": np.cos(0.5 * psi), "q_CN_x": zeros, "q_CN_y": zeros,
                  "q_CN_z": np.sin(0.5 * psi),
                  "omega_CN_C.x": zeros, "omega_CN_C.y": zeros, "omega_CN_C.z": psi_dot})
-    for name in ["chaser_mass_kg"] + [f"chaser_inertia_C_{c}" for c in ("xx", "yy", "zz", "xy", "xz", "yz")] \
-            + _vec("coil_axis_C"):
-        cols[name] = np.full_like(t, sv[name])
+    return cols
+
+
+def sensor_scenario(md, stop_time: float = SCENARIO_STOP_S, step: float = 1.0) -> dict:
+    """Inputs of the PoseSensor cross-check: the controller scenario's analytic formation
+    (:func:`_formation`), default sensor parameters (the paper's chi reading: noise of 0.001 of
+    the range and 1.08 deg, uniform draws, seed 1, a sample at every point)."""
+    import numpy as np
+    sv = _start_values(md)
+    R = math.hypot(*[sv[k] for k in _vec("r_TN_N")])
+    t = np.arange(0.0, stop_time + 0.5 * step, step)
+    cols = _formation(R, t)
+    for name in _vec("omega_CN_C"):
+        del cols[name]
     return {"signals": _table(cols), "stop_time": stop_time, "step_size": step,
-            "outputs": ["F_man_N.x", "F_man_N.y", "T_man_C.z", "eps_r", "eps_r_dot", "eps_theta",
-                        "distance_m", "pointing_angle_deg", "eps_a_deg", "dv_sum_m_s"],
-            "notes": ("Scenario (analytic geometry): target and chaser on a circular equatorial "
-                      "orbit, the distance oscillating as 10 + 1.5 sin(2 pi t / 300 s) m, the coil "
-                      "axis swinging 8 deg sin(2 pi t / 200 s) off the line of sight, the target "
-                      "tumbling at 10 deg/s about its (1, 1, 1) axis; default controller "
-                      "parameters.  The error outputs at t + h are those of the state sensed at "
-                      "t (docs/fmu_interface.md).")}
+            "outputs": ["sensed_r_TN_N.x", "sensed_r_TN_N.y", "sensed_v_TN_N.x", "sensed_q_TN_w",
+                        "sensed_omega_TN_T.x", "valid", "range_m", "off_boresight_deg", "samples"],
+            "notes": ("Scenario (analytic geometry, as PdController's): target and chaser on a circular "
+                      "equatorial orbit, the distance oscillating as 10 + 1.5 sin(2 pi t / 300 s) m, the "
+                      "chaser's body x swinging 8 deg sin(2 pi t / 200 s) off the line of sight, the "
+                      "target tumbling at 10 deg/s; default sensor parameters (seed 000 sec. IV.C.1 chi "
+                      "reading, seed 1).  The outputs at t + h are the measurement of the state at t.")}
 
 
 #: modelIdentifier -> scenario function (model description -> inputs, outputs, times, notes)
@@ -400,6 +431,7 @@ PROJECT_SCENARIOS: dict[str, Callable] = {
     "TargetBody": target_scenario,
     "ChaserBody": chaser_scenario,
     "PdController": controller_scenario,
+    "PoseSensor": sensor_scenario,
 }
 
 

@@ -30,7 +30,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 from eddybrake import orbit
 from eddybrake.checks import UNIT_NORM_TOL, is_unit_norm  # the tolerance of the coil axis and quaternion inputs
 from eddybrake.guidance import EPS_R_DOT_MODES, INACCURACY_MODES, Controller, ControllerParams, Sensed
-from fmu_common import FINITE, NON_NEGATIVE, POSITIVE, FmuSlave, Range
+from fmu_common import FINITE, FMI_WARNING, NON_NEGATIVE, POSITIVE, FmuSlave, Range
 from fmu_common.cases import start_values, start_vector
 from fmu_common.cores import controller_params
 
@@ -126,6 +126,12 @@ class PdController(FmuSlave):
         self.add_vector("coil_axis_C", "input", start_vector(chaser, "coil_axis_C"), "1",
                         f"coil axis (direction of the magnetic moment), unit vector in chaser "
                         f"axes C (|a| within {UNIT_NORM_TOL:g} of 1), from the chaser FMU")
+        self.add_real("measurement_valid", "input", 1.0, "1",
+                      "1 (default): the sensed state is a valid pose measurement; 0: invalid "
+                      "(target outside the pose sensor's field of view or range, sensor FMU "
+                      "output valid): no new command, the last one is held (Controller.hold) "
+                      "and a warning is logged; values below 0.5 count as invalid",
+                      check=Range(0.0, 1.0))
         # ---------------------------------------------------------------- outputs
         self.add_vector("F_man_N", "output", (0.0, 0.0, 0.0), "N",
                         "executed maneuver force F_mc1 + F_mc2 on the chaser, average over "
@@ -165,6 +171,13 @@ class PdController(FmuSlave):
             self.add_real(f"chi_{k}", "output", 0.0, "1",
                           f"inaccuracy draw chi_{k} of eq (46) of the sample at t (gains mode: on "
                           f"R_m{k}; maneuvers mode: chi_1..3 on F_mc1, F_mc2, T_mc1)")
+        # Integers, not Reals: a master records every Real output, and the results of the cases
+        # without a sensor stay as they were (their results.csv hashes)
+        self.add_integer("measurement_held", "output", 0,
+                         "1 when the sample at t had no valid measurement (measurement_valid < 0.5) "
+                         "and the last command is held over [t, t+h], else 0 (a warning)")
+        self.add_integer("held_samples", "output", 0,
+                         "number of samples so far without a valid measurement (commands held)")
         self.add_physics_core()
         self._controller = None
         self._built_key = None       # (mass, 6 inertia elements, 3 axis components) of the core
@@ -328,7 +341,13 @@ class PdController(FmuSlave):
     def step(self, current_time, step_size):
         if self._inputs_dirty and not self._check_inputs():
             return False
-        out = self._controller.step(current_time, step_size, self._sensed())
+        if self.measurement_valid < 0.5:
+            out = self._held_step(current_time, step_size)
+        else:
+            if self.measurement_held:
+                self.measurement_held = 0
+                self.log_message(f"t = {current_time!r} s: measurement valid again, new commands")
+            out = self._controller.step(current_time, step_size, self._sensed())
         f1, f2 = out.F_mc1_N, out.F_mc2_N
         self.F_man_N = [f1[0] + f2[0], f1[1] + f2[1], f1[2] + f2[2]]
         self.T_man_C = list(out.T_mc1_C)
@@ -349,6 +368,17 @@ class PdController(FmuSlave):
         self.dv_combined_m_s = out.dv_combined
         self.chi_1, self.chi_2, self.chi_3, self.chi_4, self.chi_5 = out.chi
         return True
+
+    def _held_step(self, current_time, step_size):
+        """A sample without a valid measurement: the core holds its last command
+        (:meth:`eddybrake.guidance.Controller.hold`); warning log when a hold starts."""
+        if not self.measurement_held:
+            self.measurement_held = 1
+            self.log_message(f"t = {current_time!r} s: measurement_valid = "
+                             f"{self.measurement_valid!r}: invalid pose measurement, the last "
+                             "command is held", FMI_WARNING)
+        self.held_samples += 1
+        return self._controller.hold(current_time, step_size)
 
     # ------------------------------------------------------------------ FMI value access
     def _build_access_tables(self):

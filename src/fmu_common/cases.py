@@ -144,7 +144,32 @@ def coupled_parameters(case: dict) -> dict[str, list[tuple[str, float, str | Non
              ("delay_s", case["delay_s"], "s", "delay of the executed maneuvers (eq 47)"),
              ("chi_cm", case["chi_cm"], "1", "RMS inaccuracy (eqs 44-46)"), ("seed", 1, None, "random seed of chi"),
              ("d_th_m", case["d_th_m"], "m", "thruster lever arm for the torque Delta V (eq 42)")]
-    return {"target": target, "chaser": chaser, "controller": ctrl}
+    out = {"target": target, "chaser": chaser, "controller": ctrl}
+    if case.get("sensor"):
+        out["sensor"] = sensor_parameters(case["sensor"])
+    return out
+
+
+def sensor_parameters(preset: str) -> list[tuple[str, float, str | None, str]]:
+    """The .ssv parameters of the pose-sensor FMU for a preset of ``eddybrake.sensors`` (``"avgs"``,
+    ``"dragoneye"``, ``"tridar"``, ``"vns"`` of seed 000 Table 1, or ``"paper"``, the chi reading
+    of sec. IV.C.1), with the boresight on the coil axis (+x of the chaser)."""
+    from eddybrake.sensors import NOISE_DISTRIBUTIONS, PAPER, PRESETS
+    if preset != "paper" and preset not in PRESETS:
+        raise ValueError(f"sensor preset must be 'paper' or one of {sorted(PRESETS)}, got {preset!r}")
+    spec = PAPER if preset == "paper" else PRESETS[preset]
+    out = [("fov_deg", spec.fov_deg, "deg", f"{spec.name}: {spec.source}"),
+           ("range_min_m", spec.range_min_m, "m", ""), ("range_max_m", spec.range_max_m, "m", ""),
+           ("sigma_pos_m", spec.sigma_pos_m, "m", "position noise per axis (eddybrake.sensors: the readings)"),
+           ("sigma_pos_rel", spec.sigma_pos_rel, "1", ""),
+           ("sigma_att_deg", spec.sigma_att_deg, "deg", "attitude noise per axis"),
+           ("rate_hz", spec.rate_hz, "Hz", "nominal rate, held between samples"),
+           ("rate_window_s", 10.0, "s", "rate noise: least-squares slope of the pose fixes of 10 s (our model)"),
+           ("noise_distribution", NOISE_DISTRIBUTIONS.index(spec.noise), None, "0 Gaussian, 1 uniform (eq 46)"),
+           ("seed", 1, None, "random seed of the sensor noise")]
+    out += [(n, x, "1", "boresight on the coil axis (chaser body x)" if k == 0 else "")
+            for k, (n, x) in enumerate(zip(vec3("boresight_C"), (1.0, 0.0, 0.0)))]
+    return out
 
 
 def connections() -> list[tuple[str, str, str, str, str]]:
@@ -171,6 +196,28 @@ def connections() -> list[tuple[str, str, str, str, str]]:
     out += [("chaser", f"coil_axis_out_C.{c}", "controller", f"coil_axis_C.{c}", "1") for c in "xyz"]
     for base, u in (("F_man_N", "N"), ("T_man_C", "N.m")):
         out += [("controller", v, "chaser", v, u) for v in vec3(base)]
+    return out
+
+
+#: The inputs of the controller that the pose sensor supplies in a case with a sensor (sensor output ->
+#: controller input), the sensor's inputs from the bodies, and its validity flag.
+SENSED_TARGET = ([(f"sensed_{v}", v, u) for base, u in (("r_TN_N", "m"), ("v_TN_N", "m/s")) for v in vec3(base)]
+                 + [(f"sensed_{v}", v, "1") for v in quat4("q_TN")]
+                 + [(f"sensed_{v}", v, "rad/s") for v in vec3("omega_TN_T")])
+
+
+def sensor_connections() -> list[tuple[str, str, str, str, str]]:
+    """The connections of the four-component system with the pose sensor (src/sensor_fmu) between
+    the bodies and the controller: :func:`connections` with the target's state going to the sensor
+    instead of the controller, the chaser's position, velocity and attitude to the sensor too, the
+    sensed target state from the sensor to the controller and ``valid`` -> ``measurement_valid``."""
+    to_sensor = {v for _, v, _ in SENSED_TARGET}
+    out = [c for c in connections() if not (c[0] == "target" and c[2] == "controller" and c[1] in to_sensor)]
+    out += [("target", v, "sensor", v, u) for _, v, u in SENSED_TARGET]
+    out += [("chaser", v, "sensor", v, u) for base, u in (("r_CN_N", "m"), ("v_CN_N", "m/s")) for v in vec3(base)]
+    out += [("chaser", v, "sensor", v, "1") for v in quat4("q_CN")]
+    out += [("sensor", s, "controller", v, u) for s, v, u in SENSED_TARGET]
+    out += [("sensor", "valid", "controller", "measurement_valid", "1")]
     return out
 
 
