@@ -178,6 +178,7 @@ def geometry(t):
         values.update({f"{name}_{c}": float(x) for c, x in zip("wxyz", q)})
     values["chaser_mass_kg"] = MASS
     values.update({f"chaser_inertia_C_{k}": v for k, v in INERTIA.items()})
+    values["measurement_valid"] = 1.0          # the default: a valid measurement (no sensor FMU)
     return values
 
 
@@ -244,9 +245,13 @@ def test_fmpy_validate_zero_problems_and_interface(fmu):
     inputs = {v.name for v in md.modelVariables if v.causality == "input"}
     expected_inputs = ({f"{n}.{c}" for n in VECTOR_INPUTS for c in "xyz"}
                        | {f"{n}_{c}" for n in QUAT_INPUTS for c in "wxyz"}
-                       | {"chaser_mass_kg"} | {f"chaser_inertia_C_{k}" for k in INERTIA})
+                       | {"chaser_mass_kg"} | {f"chaser_inertia_C_{k}" for k in INERTIA}
+                       | {"measurement_valid"})
     assert inputs == expected_inputs                      # docs/fmu_interface.md names
-    assert {v.name for v in md.modelVariables if v.causality == "output"} == set(OUTPUTS)
+    assert float(by_name["measurement_valid"].start) == 1.0      # valid unless a sensor says not
+    held_flags = {"measurement_held", "held_samples"}     # Integers: a master records Reals only
+    assert {v.name for v in md.modelVariables if v.causality == "output"} == set(OUTPUTS) | held_flags
+    assert {by_name[n].type for n in held_flags} == {"Integer"}
     params = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
     assert set(params) == {"tau_m1", "tau_m2", "tau_m3", "tau_m4", "tau_m5",
                            "desired_distance_m", "desired_angle_rad", "delay_s", "chi_cm",
@@ -615,7 +620,7 @@ def test_fmi_overhead_per_step(fmu):
     s.init(geometry(0.0))
     md = fmu["md"]
     vin = [v.valueReference for v in md.modelVariables if v.causality == "input"]
-    vout = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    vout = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
     name_of = {v.valueReference: v.name for v in md.modelVariables}
     values = geometry(0.0)
     x_in = [values[name_of[vr]] for vr in vin]

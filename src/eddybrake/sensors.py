@@ -51,13 +51,14 @@ from dataclasses import dataclass
 from math import acos, cos, floor, pi, sqrt
 from typing import NamedTuple
 
-from .vec import Quat, Vec3, dot, norm, quat_conj, quat_mul, quat_normalize, quat_rotate, quat_rotate_inv
+from .vec import Quat, Vec3, dot, norm, quat_conj, quat_mul, quat_normalize
 
 __all__ = ["SensorSpec", "PRESETS", "PAPER", "NOISE_DISTRIBUTIONS", "gaussian_draw", "uniform_draw",
            "position_noise", "attitude_noise", "rate_noise_sigma", "in_field_of_view", "in_range",
            "sample_index", "Truth", "Measurement", "PoseSensor"]
 
 _DEG = pi / 180.0
+_tuple_new = tuple.__new__      # a NamedTuple from its values without its Python-level __new__
 _SQRT3 = sqrt(3.0)
 #: ``noise_distribution`` of the FMU: 0 Gaussian (manufacturer sigma), 1 uniform (eq 46).
 NOISE_DISTRIBUTIONS = ("gaussian", "uniform")
@@ -236,6 +237,7 @@ class PoseSensor:
             raise ValueError("boresight_C must be a non-zero vector")
         self.spec = spec
         self.boresight_C = tuple(float(x) for x in boresight_C)
+        self._boresight_norm = norm(self.boresight_C)
         self.rng = random.Random(seed)
         self.rate_window_s = float(rate_window_s)
         rate = spec.rate_hz if spec.rate_hz > 0.0 else 1.0 / comm_step_s
@@ -249,55 +251,70 @@ class PoseSensor:
         self.samples = 0
         self.invalid_samples = 0
 
-    def _relative(self, s: Truth) -> tuple[Vec3, Vec3, Quat]:
-        rho_C = quat_rotate_inv(s.q_CN, (s.r_TN_N[0] - s.r_CN_N[0], s.r_TN_N[1] - s.r_CN_N[1],
-                                         s.r_TN_N[2] - s.r_CN_N[2]))
-        rho_dot_C = quat_rotate_inv(s.q_CN, (s.v_TN_N[0] - s.v_CN_N[0], s.v_TN_N[1] - s.v_CN_N[1],
-                                             s.v_TN_N[2] - s.v_CN_N[2]))
-        return rho_C, rho_dot_C, quat_mul(quat_conj(s.q_CN), s.q_TN)
-
     def measure(self, t: float, s: Truth) -> Measurement:
-        """The measurement at communication point ``t`` [s] of the true state ``s``."""
+        """The measurement at communication point ``t`` [s] of the true state ``s``.
+
+        Hot path (once per communication step): the chaser's rotation matrix is formed once and
+        applied to the four vectors; the noise is :func:`position_noise` and the other draws of
+        the same distribution, written out (12 draws: position, velocity, attitude, rate)."""
         spec = self.spec
-        rho_C, rho_dot_C, q_CT = self._relative(s)
-        r = norm(rho_C)
-        k = sample_index(t, spec.rate_hz)
-        new = self.last_index is None or spec.rate_hz <= 0.0 or k > self.last_index
+        r_t, v_t, q_t, w_t, r_c, v_c, q_c = s
+        cw, cx, cy, cz = q_c
+        # dcm_NC of q_CN (vec.quat_to_dcm): C -> N components; its transpose N -> C
+        m00 = 1.0 - 2.0 * (cy * cy + cz * cz)
+        m01 = 2.0 * (cx * cy - cw * cz)
+        m02 = 2.0 * (cx * cz + cw * cy)
+        m10 = 2.0 * (cx * cy + cw * cz)
+        m11 = 1.0 - 2.0 * (cx * cx + cz * cz)
+        m12 = 2.0 * (cy * cz - cw * cx)
+        m20 = 2.0 * (cx * cz - cw * cy)
+        m21 = 2.0 * (cy * cz + cw * cx)
+        m22 = 1.0 - 2.0 * (cx * cx + cy * cy)
+        dx, dy, dz = r_t[0] - r_c[0], r_t[1] - r_c[1], r_t[2] - r_c[2]
+        rho = (m00 * dx + m10 * dy + m20 * dz, m01 * dx + m11 * dy + m21 * dz,
+               m02 * dx + m12 * dy + m22 * dz)                    # relative position, sensor axes
+        r = sqrt(rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2])
+        if spec.rate_hz > 0.0:
+            k = sample_index(t, spec.rate_hz)
+            new = self.last_index is None or k > self.last_index
+        else:
+            k, new = -1, True
         if new:
             self.last_index = k
             self.samples += 1
-            self.valid = (in_range(r, spec.range_min_m, spec.range_max_m)
-                          and in_field_of_view(rho_C, self.boresight_C, spec.fov_deg))
+            self.valid = (spec.range_min_m <= r <= spec.range_max_m
+                          and in_field_of_view(rho, self.boresight_C, spec.fov_deg))
             if self.valid:
+                ex, ey, ez = v_t[0] - v_c[0], v_t[1] - v_c[1], v_t[2] - v_c[2]
                 draw, rng = self._draw, self.rng
                 sp = spec.sigma_pos_m + spec.sigma_pos_rel * r
                 sv = sp * self._rate_factor
                 sa = self._sigma_att
                 sw = sa * self._rate_factor
-                dp = position_noise(rng, sp, spec.noise)
-                dv = (draw(rng, sv), draw(rng, sv), draw(rng, sv))
+                p0, p1, p2 = position_noise(rng, sp, spec.noise)
+                rho_dot = (m00 * ex + m10 * ey + m20 * ez + draw(rng, sv),
+                           m01 * ex + m11 * ey + m21 * ez + draw(rng, sv),
+                           m02 * ex + m12 * ey + m22 * ez + draw(rng, sv))
                 dq = attitude_noise(rng, sa, spec.noise)
-                dw = (draw(rng, sw), draw(rng, sw), draw(rng, sw))
-                w = s.omega_TN_T
-                self.held = ((rho_C[0] + dp[0], rho_C[1] + dp[1], rho_C[2] + dp[2]),
-                             (rho_dot_C[0] + dv[0], rho_dot_C[1] + dv[1], rho_dot_C[2] + dv[2]),
-                             quat_mul(q_CT, dq), (w[0] + dw[0], w[1] + dw[1], w[2] + dw[2]))
+                q_CT = quat_mul(quat_conj(q_c), q_t)
+                self.held = ((rho[0] + p0, rho[1] + p1, rho[2] + p2), rho_dot, quat_mul(q_CT, dq),
+                             (w_t[0] + draw(rng, sw), w_t[1] + draw(rng, sw), w_t[2] + draw(rng, sw)))
             else:
                 self.invalid_samples += 1
-        if self.held is None:       # no valid sample yet: the truth (not read by the controller)
-            out_r, out_v, out_q, out_w = s.r_TN_N, s.v_TN_N, s.q_TN, s.omega_TN_T
+        held = self.held
+        if held is None:            # no valid sample yet: the truth (not read by the controller)
+            out_r, out_v, out_q, out_w = r_t, v_t, q_t, w_t
         else:
-            m_rho, m_rho_dot, m_q_CT, out_w = self.held
-            d_N = quat_rotate(s.q_CN, m_rho)
-            dv_N = quat_rotate(s.q_CN, m_rho_dot)
-            r_c, v_c = s.r_CN_N, s.v_CN_N
-            out_r = (r_c[0] + d_N[0], r_c[1] + d_N[1], r_c[2] + d_N[2])
-            out_v = (v_c[0] + dv_N[0], v_c[1] + dv_N[1], v_c[2] + dv_N[2])
-            out_q = quat_normalize(quat_mul(s.q_CN, m_q_CT))
+            (a0, a1, a2), (b0, b1, b2), m_q_CT, out_w = held
+            out_r = (r_c[0] + m00 * a0 + m01 * a1 + m02 * a2, r_c[1] + m10 * a0 + m11 * a1 + m12 * a2,
+                     r_c[2] + m20 * a0 + m21 * a1 + m22 * a2)
+            out_v = (v_c[0] + m00 * b0 + m01 * b1 + m02 * b2, v_c[1] + m10 * b0 + m11 * b1 + m12 * b2,
+                     v_c[2] + m20 * b0 + m21 * b1 + m22 * b2)
+            out_q = quat_normalize(quat_mul(q_c, m_q_CT))
         b = self.boresight_C
-        c = dot(rho_C, b) / (r * norm(b)) if r > 0.0 else 1.0
+        c = (rho[0] * b[0] + rho[1] * b[1] + rho[2] * b[2]) / (r * self._boresight_norm) if r > 0.0 else 1.0
         off = acos(max(-1.0, min(1.0, c))) / _DEG
-        return Measurement(tuple(out_r), tuple(out_v), tuple(out_q), tuple(out_w), self.valid, new, r, off)
+        return _tuple_new(Measurement, (out_r, out_v, out_q, out_w, self.valid, new, r, off))
 
     def get_state(self) -> dict:
         """JSON-serialisable state (the random stream, the held measurement, the counters)."""
