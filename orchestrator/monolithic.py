@@ -122,6 +122,10 @@ def _check_system(structure: SystemStructure) -> str:
             raise ValueError(f"{where}: a target-only system must have no connections, got "
                              f"{len(structure.connections)}")
         return "target"
+    if "sensor" in names:
+        raise ValueError(f"{where}: a system with the pose-sensor FMU (component 'sensor', src/sensor_fmu; the "
+                         f"ariane4_<sensor> cases) is not reproduced by the monolithic loop, which knows the "
+                         f"controller, target and chaser only: run it with orchestrator/run.py")
     if sorted(names) != ["chaser", "controller", "target"]:
         raise ValueError(f"{where}: components must be controller, target, chaser (or target alone), got {names}")
     got = {(c.start_element, c.start_connector, c.end_element, c.end_connector): c for c in structure.connections}
