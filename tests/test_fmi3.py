@@ -16,8 +16,9 @@ REPO = Path(__file__).resolve().parents[1]
 N_STEPS = 200
 STEP = 1.0
 # inputs held at their start values (unit quaternions and axes, masses, inertias, coil data:
-# checked or normalised by the FMUs); every other input is perturbed at every step
-_HELD = ("q_", "axis", "mass", "inertia", "radius", "ampere")
+# checked or normalised by the FMUs; the controller's validity flag, in [0, 1]); every other input
+# is perturbed at every step
+_HELD = ("q_", "axis", "mass", "inertia", "radius", "ampere", "measurement_valid")
 
 
 @pytest.fixture(scope="module")
@@ -264,8 +265,10 @@ s.enterInitializationMode()
 s.exitInitializationMode()
 s.doStep(0.0, 1.0)
 import eddybrake
-print(s.getString([vr["physics_core"]])[0], eddybrake.__file__)
+print(s.getString([vr["physics_core"]])[0] if "physics_core" in vr else "none", eddybrake.__file__)
 """
+#: FMUs without a compiled core (no ``physics_core`` variable): the pose sensor (pure Python)
+_NO_CORE = ("sensor",)
 
 
 @pytest.mark.parametrize("name", list(FMI3_SCRIPTS))
@@ -278,7 +281,8 @@ def test_fmi3_fmu_alone_runs_its_shipped_compiled_core(fmi3_fmus, name):
                           text=True, cwd="/", timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
     core, package = done.stdout.split()
-    assert core == "compiled" and "/resources/eddybrake/" in package and str(REPO) not in package
+    assert core == ("none" if name in _NO_CORE else "compiled")
+    assert "/resources/eddybrake/" in package and str(REPO) not in package
 
 
 # --- the SSP 2.0 case ssp/ariane4_fmi3 ------------------------------------------------------

@@ -76,7 +76,7 @@ def test_every_project_fmu_gets_a_folder_that_fmpy_validates(built):
         assert 1 <= len(ref.dtype.names) - 1 <= 10, model        # rules: <= 10 variables
         assert ref["time"][0] == 0.0 and ref["time"][-1] == 600.0 and len(ref) == 601
     fmu_count, result_count, problems = validate_repo(str(built["root"]))
-    assert (fmu_count, result_count, problems) == (3, 0, [])
+    assert (fmu_count, result_count, problems) == (4, 0, [])      # target, chaser, controller, sensor
 
 
 def test_resimulation_as_fmpy_cross_check_does_reproduces_each_reference(built):
