@@ -13,8 +13,10 @@ the threshold (when reached), Delta-V of eq (42) as printed and with |F_mc1 + F_
 the end, the fraction of invalid samples, the range of distance and pointing angle, the run's us
 per step; then the per-call cost of the sensor FMU's step and the controller FMU's step measured in
 one loop (fmpy, the same geometry).  Writes the data file of docs/sensors.md (numbers.md contract)
-and, with ``--csv``, the table as CSV.  Wall time: about 1 min per case-day on an idle machine with
-the compiled core (2 days: about 5 min for the five cases).  Needs ``make ssp``.
+and, with ``--csv``, the table as CSV.  Wall time: the sensor adds one FMU step per macro step, about
+the controller FMU's (sensor_to_controller_step_ratio in the data file); 2 days of the five cases
+took 349 s on a loaded 2-core machine (load about 8), the full runs about ten times that.  Needs
+``make ssp``.
 """
 from __future__ import annotations
 
@@ -183,8 +185,7 @@ def main(argv=None) -> int:
     what = "to |omega_t| <= 3 deg/s" if args.full else f"over {args.horizon_s / 86400.0:g} days"
     data = {"study": STUDY, "command": command,
             "description": f"ariane4 and ariane4_<sensor> (seed 000 Table 1 pose sensors) {what}: stability, time to "
-                           f"threshold, Delta-V, invalid samples, FMU step cost (wall {wall:.0f} s here; about 1 min per "
-                           f"case-day on an idle machine)",
+                           f"threshold, Delta-V, invalid samples, FMU step cost (wall time of this run: wall_s)",
             "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"), "commit": git_commit(),
             "wall_s": round(wall, 1), "values": values}
     args.out.parent.mkdir(parents=True, exist_ok=True)
