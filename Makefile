@@ -15,7 +15,7 @@ CCORE_SOURCES := $(wildcard src/eddybrake/csrc/*.c src/eddybrake/csrc/*.h orches
 FMU_SOURCES := $(wildcard src/eddybrake/*.py src/fmu_common/*.py src/*_fmu/*.py tools/fmu_*.py tools/fmi2_shim/*) \
                $(CCORE_SOURCES)
 
-.PHONY: venv ccore test conformance demo fmus fmus3 ssp system-fmus bench validate clean
+.PHONY: venv ccore test conformance demo fmus fmus3 ssp system-fmus bench validate clean sensors
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -83,6 +83,11 @@ demo: ssp
 
 validate: ssp
 	$(PY) orchestrator/validate.py
+
+# The pose sensors of seed 000 Table 1 (issue 19 point 4): ariane4 and ariane4_<sensor> over 2 days
+# -> docs/data/sensors.json (tools/sensor_study.py; docs/sensors.md)
+sensors: ssp
+	$(PY) tools/sensor_study.py
 
 bench: ssp
 	$(PY) bench/report.py

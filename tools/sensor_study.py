@@ -10,8 +10,8 @@ FMU of src/sensor_fmu between the bodies and the controller), over ``--horizon-s
 or, with ``--full``, to the case's goal |omega_t| <= 3 deg/s (about 1.6e6 steps each).  Per case:
 stability (no failure condition: distance >= 3 m, |eps_r| <= 0.5, pointing <= 30 deg), time to
 the threshold (when reached), Delta-V of eq (42) as printed and with |F_mc1 + F_mc2|, |omega_t| at
-the end, the fraction of invalid samples, the range of distance and pointing angle, the run's us
-per step; then the per-call cost of the sensor FMU's step and the controller FMU's step measured in
+the end, the fraction of invalid samples, the range of the true distance and pointing angle (and of
+the sensed ones the controller acts on), the run's us per step; then the per-call cost of the sensor FMU's step and the controller FMU's step measured in
 one loop (fmpy, the same geometry).  Writes the data file of docs/sensors.md (numbers.md contract)
 and, with ``--csv``, the table as CSV.  Wall time: the sensor adds one FMU step per macro step, about
 the controller FMU's (sensor_to_controller_step_ratio in the data file); 2 days of the five cases
@@ -67,8 +67,15 @@ def run_case(case: str, out_dir: Path, horizon_s: float | None) -> dict:
     if not summary_path.is_file():
         raise SystemExit(f"error: {case}: run.py wrote no summary (exit {proc.returncode}): {proc.stderr.strip()[-400:]}")
     s = json.loads(summary_path.read_text())
-    cols = read_columns(out_dir / "results.csv", ["controller.distance_m", "controller.pointing_angle_deg"])
-    d, psi = cols["controller.distance_m"][1:], cols["controller.pointing_angle_deg"][1:]   # row 0: before a step
+    # the true distance and pointing: the controller's distance_m / pointing_angle_deg are those of
+    # the state it senses, which in a sensor case is the measurement; the sensor's range_m and
+    # off_boresight_deg (boresight = coil axis) are the truth.  Row 0: before the first step.
+    names = (["sensor.range_m", "sensor.off_boresight_deg"] if case != "ariane4"
+             else ["controller.distance_m", "controller.pointing_angle_deg"])
+    cols = read_columns(out_dir / "results.csv", names)
+    d, psi = cols[names[0]][1:], cols[names[1]][1:]
+    sensed = read_columns(out_dir / "results.csv", ["controller.distance_m", "controller.pointing_angle_deg"])
+    d_s, psi_s = sensed["controller.distance_m"][1:], sensed["controller.pointing_angle_deg"][1:]
     samples = s.get("sensor_samples")
     invalid = s.get("invalid_samples")
     return {"case": case, "exit": proc.returncode, "wall_s": wall, "stop_reason": s.get("stop_reason"),
@@ -78,8 +85,37 @@ def run_case(case: str, out_dir: Path, horizon_s: float | None) -> dict:
             "omega_final_deg_s": s.get("omega_target_final_deg_s"),
             "invalid_fraction": (invalid / samples) if samples else (0.0 if case == "ariane4" else None),
             "sensor_samples": samples, "distance_min_m": float(d.min()), "distance_max_m": float(d.max()),
-            "pointing_max_deg": float(psi.max()), "us_per_step": s.get("us_per_step"),
+            "pointing_max_deg": float(psi.max()), "sensed_distance_min_m": float(d_s.min()),
+            "sensed_distance_max_m": float(d_s.max()), "sensed_pointing_max_deg": float(psi_s.max()),
+            "us_per_step": s.get("us_per_step"),
             "warnings": len(s.get("warnings") or [])}
+
+
+def noise_dv_rate(preset: str, rate_window_s: float = 10.0) -> float:
+    """Delta-V rate [m/s per s] that the sensor noise alone costs the ariane4 controller: an
+    estimate to set beside the runs (the noise is white from one 1 s sample to the next, and the
+    PD law of seed 000 eqs 39 and 41 passes it to the actuators unfiltered).
+
+    With the position noise sigma per axis and the rate noise sigma_v (eddybrake.sensors), at
+    d = 10 m: F_mc1 = m_c (R_m1 dr + R_m2 dv) along the line of sight, one normal component, so
+    E|F_mc1| = m_c sqrt((R_m1 sigma)^2 + (R_m2 sigma_v)^2) sqrt(2/pi); the pointing errors are the
+    two lateral components of the line of sight, e = dr/d and its rate dv/d, so T_mc1 = I (R_m4 e +
+    R_m5 e_dot) has two normal components and E|T_mc1| = sigma_T sqrt(pi/2) (Rayleigh) with
+    sigma_T = I sqrt((R_m4 sigma/d)^2 + (R_m5 sigma_v/d)^2), I the RMS of the two lateral
+    inertias; then eq (42): E|F_mc1|/m_c + E|T_mc1|/(d_th m_c).  F_mc2 (the chaser's own rate) and
+    the closed loop's response to the noise are left out."""
+    from eddybrake.sensors import PRESETS, rate_noise_sigma
+    from fmu_common.cases import AGORA, ARIANE4
+    spec = PRESETS[preset]
+    m, (ixx, iyy, izz) = AGORA["mass_kg"], AGORA["inertia"]
+    t1, t2, _, t4, t5 = ARIANE4["tau_m"]
+    d, d_th = ARIANE4["distance_m"], ARIANE4["d_th_m"]
+    sigma = spec.sigma_pos_m + spec.sigma_pos_rel * d
+    sigma_v = rate_noise_sigma(sigma, spec.rate_hz, rate_window_s)
+    force = m * math.hypot(sigma / t1 ** 2, sigma_v / t2) * math.sqrt(2.0 / math.pi)
+    inertia = math.sqrt(0.5 * (iyy * iyy + izz * izz))        # coil axis along body x
+    torque = inertia * math.hypot(sigma / (d * t4 ** 2), sigma_v / (d * t5)) * math.sqrt(math.pi / 2.0)
+    return force / m + torque / (d_th * m)
 
 
 def bench_fmu_steps(n: int) -> dict:
@@ -137,7 +173,9 @@ def main(argv=None) -> int:
     p.add_argument("--cases", default=",".join(CASES), help=f"comma-separated cases (default {','.join(CASES)})")
     p.add_argument("--bench-steps", type=int, default=3000,
                    help="steps per batch of the FMU step-cost measurement (0: skip it)")
-    p.add_argument("--out", type=Path, default=REPO / "docs" / "data" / f"{STUDY}.json", help="data file to write")
+    p.add_argument("--out", type=Path, default=REPO / "docs" / "data" / f"{STUDY}.json",
+                   help="data file to write; its stem is the study name (docs/data/sensors.json; the full "
+                        "runs: docs/data/sensors_full.json)")
     p.add_argument("--csv", type=Path, default=None, help="also write the table as CSV")
     args = p.parse_args(argv)
     cases = [c.strip() for c in args.cases.split(",") if c.strip()]
@@ -149,6 +187,9 @@ def main(argv=None) -> int:
     if args.bench_steps < 0:
         p.error("--bench-steps must be >= 0")
     horizon = None if args.full else args.horizon_s
+    study = args.out.stem
+    if not study or not all(c.isdigit() or c == "_" or "a" <= c <= "z" for c in study) or args.out.suffix != ".json":
+        p.error(f"--out must be a <study>.json file with a study name of [a-z0-9_], got {args.out}")
     from tqdm import tqdm
 
     t_start = time.perf_counter()
@@ -167,12 +208,18 @@ def main(argv=None) -> int:
     for r in rows:
         key = r["case"]
         for k in ("stable", "stop_reason", "time_to_threshold_s", "dv_m_s", "dv_combined_m_s", "omega_final_deg_s",
-                  "invalid_fraction", "distance_min_m", "distance_max_m", "pointing_max_deg", "us_per_step",
+                  "invalid_fraction", "distance_min_m", "distance_max_m", "pointing_max_deg",
+                  "sensed_distance_min_m", "sensed_distance_max_m", "sensed_pointing_max_deg", "us_per_step",
                   "sim_time_s", "warnings"):
             values[f"{key}.{k}"] = r[k]
         tt = r["time_to_threshold_s"]
         values[f"{key}.time_to_threshold_days"] = None if tt is None else tt / 86400.0
         values[f"{key}.invalid_percent"] = None if r["invalid_fraction"] is None else 100.0 * r["invalid_fraction"]
+        if key != "ariane4":
+            rate = noise_dv_rate(key.split("_", 1)[1])
+            values[f"{key}.noise_dv_estimate_m_s"] = rate * r["sim_time_s"]
+            if base is not None and r["sim_time_s"] == base["sim_time_s"]:
+                values[f"{key}.dv_minus_baseline_m_s"] = r["dv_m_s"] - base["dv_m_s"]
         if base is not None and key != "ariane4":
             values[f"{key}.dv_ratio"] = r["dv_m_s"] / base["dv_m_s"] if base["dv_m_s"] else None
             values[f"{key}.us_per_step_ratio"] = (r["us_per_step"] / base["us_per_step"]
@@ -183,7 +230,7 @@ def main(argv=None) -> int:
            "--out", str(args.out.resolve().relative_to(REPO)) if args.out.resolve().is_relative_to(REPO)
            else str(args.out)]
     what = "to |omega_t| <= 3 deg/s" if args.full else f"over {args.horizon_s / 86400.0:g} days"
-    data = {"study": STUDY, "command": command,
+    data = {"study": study, "command": command,
             "description": f"ariane4 and ariane4_<sensor> (seed 000 Table 1 pose sensors) {what}: stability, time to "
                            f"threshold, Delta-V, invalid samples, FMU step cost (wall time of this run: wall_s)",
             "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"), "commit": git_commit(),
