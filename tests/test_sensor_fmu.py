@@ -337,3 +337,45 @@ def test_monolithic_refuses_the_four_component_system(packed):
     structure = load(packed)
     with pytest.raises(ValueError, match="sensor"):
         monolithic.run(structure, 10.0)
+
+
+def test_controller_fmu_holds_on_an_invalid_flag(project_fmus):
+    """The controller FMU alone (delay 0, chi 0): after valid steps, measurement_valid = 0 with
+    the target moved 2 m: the executed maneuvers stay those of the last valid step, the Integer
+    outputs count the held samples, a warning is logged once; valid again: new commands."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+    from fmpy import calloc, free
+    fmu = project_fmus["controller"]
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    messages = []
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(lambda env, inst, status, cat, msg: messages.append((status, msg.decode())))
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    s = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu)), modelIdentifier="PdController",
+                  instanceName="hold")
+    s.instantiate(callbacks=cb, loggingOn=True)
+    try:
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.setReal([vr["delay_s"], vr["chi_cm"]], [0.0, 0.0])
+        s.exitInitializationMode()
+        force = [vr[f"F_man_N.{c}"] for c in "xyz"] + [vr[f"T_man_C.{c}"] for c in "xyz"]
+        x0 = s.getReal([vr["r_TN_N.x"]])[0]
+        outs = []
+        for k, (valid, dx) in enumerate(((1.0, 0.3), (1.0, 0.5), (0.0, 2.0), (0.0, 2.5), (1.0, 0.7))):
+            s.setReal([vr["measurement_valid"], vr["r_TN_N.x"]], [valid, x0 + dx])
+            s.doStep(float(k), 1.0)
+            outs.append((s.getReal(force), s.getInteger([vr["measurement_held"], vr["held_samples"]])))
+        assert outs[2][0] == outs[1][0] and outs[3][0] == outs[1][0]          # held
+        assert outs[0][0] != outs[1][0] and outs[4][0] != outs[3][0]
+        assert [o[1] for o in outs] == [[0, 0], [0, 0], [1, 1], [1, 2], [0, 2]]
+        warnings = [m for st, m in messages if st == 1 and "the last command is held" in m]
+        assert len(warnings) == 1 and "t = 2.0 s" in warnings[0]
+        assert any("measurement valid again" in m for _, m in messages)
+    finally:
+        s.terminate()
+        s.freeInstance()
