@@ -171,6 +171,7 @@ def main(argv=None) -> int:
                    help=f"simulated horizon of every case [s] (default {DEFAULT_HORIZON_S:g} = 2 days)")
     g.add_argument("--full", action="store_true", help="run every case to its goal |omega_t| <= 3 deg/s")
     p.add_argument("--cases", default=",".join(CASES), help=f"comma-separated cases (default {','.join(CASES)})")
+    p.add_argument("--jobs", type=int, default=1, help="cases run at the same time (1 or 2; default 1)")
     p.add_argument("--bench-steps", type=int, default=3000,
                    help="steps per batch of the FMU step-cost measurement (0: skip it)")
     p.add_argument("--out", type=Path, default=REPO / "docs" / "data" / f"{STUDY}.json",
@@ -186,6 +187,8 @@ def main(argv=None) -> int:
         p.error(f"--horizon-s must be > 0 s, got {args.horizon_s!r}")
     if args.bench_steps < 0:
         p.error("--bench-steps must be >= 0")
+    if args.jobs not in (1, 2):
+        p.error(f"--jobs must be 1 or 2 (a shared machine), got {args.jobs}")
     horizon = None if args.full else args.horizon_s
     study = args.out.stem
     if not study or not all(c.isdigit() or c == "_" or "a" <= c <= "z" for c in study) or args.out.suffix != ".json":
@@ -193,12 +196,16 @@ def main(argv=None) -> int:
     from tqdm import tqdm
 
     t_start = time.perf_counter()
-    rows = []
-    with tempfile.TemporaryDirectory(prefix="sensor_study_") as tmp:
-        bar = tqdm(cases, desc="cases", unit="case")
-        for case in bar:
-            bar.set_postfix_str(case)
-            rows.append(run_case(case, Path(tmp) / case, horizon))
+    from concurrent.futures import ThreadPoolExecutor
+    with tempfile.TemporaryDirectory(prefix="sensor_study_") as tmp, \
+            ThreadPoolExecutor(max_workers=args.jobs) as pool:       # each case is a run.py child
+        futures = [pool.submit(run_case, case, Path(tmp) / case, horizon) for case in cases]
+        rows = []
+        with tqdm(total=len(cases), desc="cases", unit="case") as bar:
+            for future in futures:                  # in the order of --cases
+                rows.append(future.result())
+                bar.set_postfix_str(rows[-1]["case"])
+                bar.update(1)
     bench = bench_fmu_steps(args.bench_steps) if args.bench_steps else {}
     wall = time.perf_counter() - t_start
 
@@ -226,7 +233,7 @@ def main(argv=None) -> int:
                                                   if base["us_per_step"] else None)
     values.update(bench)
     command = ["tools/sensor_study.py"] + (["--full"] if args.full else ["--horizon-s", repr(args.horizon_s)]) \
-        + ["--cases", ",".join(cases), "--bench-steps", str(args.bench_steps),
+        + ["--cases", ",".join(cases), "--jobs", str(args.jobs), "--bench-steps", str(args.bench_steps),
            "--out", str(args.out.resolve().relative_to(REPO)) if args.out.resolve().is_relative_to(REPO)
            else str(args.out)]
     what = "to |omega_t| <= 3 deg/s" if args.full else f"over {args.horizon_s / 86400.0:g} days"
