@@ -379,3 +379,53 @@ def test_controller_fmu_holds_on_an_invalid_flag(project_fmus):
     finally:
         s.terminate()
         s.freeInstance()
+
+
+def test_sensor_fmu_state_restores_the_noise_stream(project_fmus):
+    """fmi2GetFMUstate / SetFMUstate (and serialisation into a fresh instance): the steps after a
+    restore repeat those after the save bit for bit (random stream, held sample, counters)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    fmu = project_fmus["sensor"]
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    unzip = extract(str(fmu))
+
+    def instance(name):
+        s = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier="PoseSensor", instanceName=name)
+        s.instantiate(loggingOn=False)
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.setReal([vr["sigma_pos_m"], vr["rate_hz"], vr["fov_deg"]], [0.15, 0.4, 8.0])
+        s.exitInitializationMode()
+        return s
+
+    def steps(s, k0, n):
+        got = []
+        for k in range(k0, k0 + n):
+            s.setReal([vr["r_TN_N.x"], vr["r_TN_N.y"]], [6378137.0 + 800e3 + 0.01 * k, 0.05 * k])
+            s.doStep(float(k), 1.0)
+            got.append(s.getReal(outs))
+        return got
+
+    a = instance("a")
+    try:
+        steps(a, 0, 5)
+        state = a.getFMUstate()
+        blob = a.serializeFMUstate(state)
+        after = steps(a, 5, 6)
+        assert len({tuple(r) for r in after}) == 6            # new samples and motion: outputs change
+        a.setFMUstate(state)
+        assert steps(a, 5, 6) == after
+        b = instance("b")
+        try:
+            b.setFMUstate(b.deSerializeFMUstate(blob))
+            assert steps(b, 5, 6) == after
+        finally:
+            b.terminate()
+            b.freeInstance()
+        a.freeFMUstate(state)
+    finally:
+        a.terminate()
+        a.freeInstance()
