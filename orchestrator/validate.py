@@ -31,6 +31,7 @@ command line.
 from __future__ import annotations
 
 import argparse
+import subprocess
 import sys
 import tempfile
 import time
@@ -81,9 +82,9 @@ def run_full_cases(cases=FULL_CASES, envisat=True) -> None:
     if envisat:
         print("[envisat] python tools/envisat_report.py --run --data docs/data/envisat_run.json",
               file=sys.stderr, flush=True)
-        sys.path.insert(0, str(ROOT / "tools"))
-        import envisat_report
-        rc = envisat_report.main(["--run", "--data", str(ROOT / "docs" / "data" / "envisat_run.json")])
+        # a process of its own, not an import: tools/ is the layer above (docs/architecture.md)
+        rc = subprocess.call([sys.executable, str(ROOT / "tools" / "envisat_report.py"), "--run",
+                              "--data", str(ROOT / "docs" / "data" / "envisat_run.json")], cwd=ROOT)
         if rc != 0:
             raise SystemExit(f"validate.py: the Envisat study ended with exit status {rc}")
 

@@ -487,10 +487,14 @@ def rows_envisat() -> list:
     d = json.loads(f.read_text())
     fit, obs = d["fit"], d["observed"]
     w0, w1 = d["omega_norm_deg_s_start_end"]
-    if str(ROOT / "tools") not in sys.path:
-        sys.path.insert(0, str(ROOT / "tools"))
-    from envisat_report import derived
-    fc = derived(d)
+    # the factor chain (derived.*) as tools/envisat_report.py wrote it beside envisat.json: read,
+    # not imported (tools/ is the layer above, docs/architecture.md)
+    fd = ROOT / "docs" / "data" / "envisat_run.json"
+    if not fd.is_file():
+        return [Row("Envisat 20-day run (seed 001 sec. 4.4)", "—", "not run", status="not run",
+                    explanation="docs/data/envisat_run.json is missing: run "
+                                "python tools/envisat_report.py --run --data docs/data/envisat_run.json")]
+    fc = {k: v for k, v in json.loads(fd.read_text())["values"].items() if k.startswith("derived.")}
     ff = ROOT / "docs" / "data" / "envisat_field.json"
     scale = ""
     if ff.is_file():
