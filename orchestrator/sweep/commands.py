@@ -83,7 +83,7 @@ def cmd_design(args) -> int:
     dists = [parse_param(t) for t in args.param]
     if not dists:
         raise UsageError(f"{args.command}: give at least one --param NAME=SPEC")
-    names = [d.name for d in dists]
+    names = [c for d in dists for c in d.cols]     # table columns (a sphere design gives two)
     if len(set(names)) != len(names):
         raise UsageError(f"--param: {sorted(n for n in names if names.count(n) > 1)[0]} given twice")
     if args.command == "grid":

@@ -19,6 +19,19 @@ class Dist:
     kind: str                                  # values, uniform, loguniform, normal, choice, seq
     args: tuple = ()
     integer: bool = False
+    #: the table columns of one value: (name,), or the two angles of a sphere design
+    columns: tuple = ()
+
+    @property
+    def cols(self) -> tuple:
+        return self.columns or (self.name,)
+
+    def assign(self, point: dict, v) -> None:
+        """Put the value v (a tuple for a sphere design) into the design point."""
+        if self.columns:
+            point.update(zip(self.columns, v))
+        else:
+            point[self.name] = v
 
     def grid(self) -> list:
         if self.kind != "values":
@@ -50,6 +63,23 @@ class Dist:
 ALIASES = {"@omega0_deg_s": "initial |omega_t| [deg/s]: scales the target's omega0_TN_T, keeping its direction",
            "@distance_m": "desired distance d [m]: sets controller.desired_distance_m and scales the chaser's "
                           "initial offset from the target (position and velocity) to it"}
+#: derived parameters of the geometry (docs/sensitivity.md): one choice sets several FMU values
+#: consistently (fmu_common.cases), expanded by Case.expand into --set assignments
+GEOMETRY = {
+    "@omega_dir": "the ECI direction of the target's initial omega over the sphere, SPEC fib:N (N Fibonacci "
+                  "directions; columns @omega_dir_ra_deg, @omega_dir_dec_deg): the target attitude q0_TN turned "
+                  "by the smallest rotation that takes omega there, omega0_TN_T (body axes) kept",
+    "@omega_dir_ra_deg": "right ascension of that direction [deg] (with @omega_dir_dec_deg)",
+    "@omega_dir_dec_deg": "declination of that direction [deg] (with @omega_dir_ra_deg)",
+    "@argp_deg": "argument of perigee [deg] of the target's orbit (a, e, i, true anomaly kept); the chaser "
+                 "is placed again in its formation",
+    "@raan_deg": "RAAN [deg] of the target's orbit (as @argp_deg)",
+    "@formation": "the chaser's formation: along-track (behind, on the target's orbit: the cases'), radial "
+                  "(below the target) or cross-track (along the orbit normal), at rest in the target's "
+                  "orbital frame; sets chaser r0, v0, q0, omega0",
+    "@chaser_rate_factor": "the chaser's initial rate as a multiple of the line of sight's (1: the cases')",
+}
+ALIASES.update(GEOMETRY)
 _INTEGER_VARS = {"controller.seed", "controller.pointing_law", "controller.eps_r_dot_mode",
                  "controller.inaccuracy_mode", "target.coil_field_model", "target.gravity_gradient_on",
                  "target.earth_field_model"}
@@ -80,6 +110,12 @@ def parse_param(text: str) -> Dist:
         raise UsageError(f"{what}: NAME must be COMPONENT.VARIABLE or one of {', '.join(ALIASES)}")
     integer = name in _INTEGER_VARS
     kind, colon, rest = spec.partition(":")
+    if name == "@omega_dir":
+        n = _number(rest, what) if kind.strip() == "fib" and colon else 0
+        if kind.strip() != "fib" or n < 1 or n != int(n):
+            raise UsageError(f"{what}: @omega_dir takes fib:N (N >= 1 directions over the sphere)")
+        return Dist(name, "values", tuple(sphere_angles(int(n))), False,
+                    ("@omega_dir_ra_deg", "@omega_dir_dec_deg"))
     if not colon:
         return Dist(name, "values", tuple(_value(v, integer) for v in spec.split(",")), integer)
     kind = kind.strip()
@@ -123,8 +159,44 @@ def parse_param(text: str) -> Dist:
                      "or a comma-separated list)")
 
 
+def sphere_angles(n: int) -> list[tuple[float, float]]:
+    """(right ascension, declination) [deg] of the n Fibonacci directions of
+    ``fmu_common.cases.fibonacci_sphere``, rounded to 12 significant digits (the table's values
+    are the runs' inputs)."""
+    cases = _cases()
+    out = []
+    for x, y, z in cases.fibonacci_sphere(n):
+        ra = math.degrees(math.atan2(y, x)) % 360.0
+        dec = math.degrees(math.asin(max(-1.0, min(1.0, z))))
+        out.append((float(f"{ra:.12g}"), float(f"{dec:.12g}")))
+    return out
+
+
+def direction(ra_deg: float, dec_deg: float) -> tuple[float, float, float]:
+    """The unit vector of a right ascension and declination [deg]."""
+    a, d = math.radians(ra_deg), math.radians(dec_deg)
+    return (math.cos(d) * math.cos(a), math.cos(d) * math.sin(a), math.sin(d))
+
+
+def _cases():
+    try:
+        from fmu_common import cases
+    except ImportError:                         # src/ not on the path (a bare checkout)
+        import sys
+        from .base import REPO
+        sys.path.insert(0, str(REPO / "src"))
+        from fmu_common import cases
+    return cases
+
+
 def grid_design(dists: list[Dist]) -> list[dict]:
-    return [dict(zip([d.name for d in dists], combo)) for combo in itertools.product(*[d.grid() for d in dists])]
+    points = []
+    for combo in itertools.product(*[d.grid() for d in dists]):
+        p: dict = {}
+        for d, v in zip(dists, combo):
+            d.assign(p, v)
+        points.append(p)
+    return points
 
 
 def random_design(dists: list[Dist], n: int, seed: int, method: str) -> list[dict]:
@@ -138,7 +210,13 @@ def random_design(dists: list[Dist], n: int, seed: int, method: str) -> list[dic
         u = qmc.Sobol(d=k, scramble=True, seed=seed).random(n)
     else:
         u = np.random.default_rng(seed).random((n, k))
-    return [{d.name: d.draw(float(u[i, j]), i) for j, d in enumerate(dists)} for i in range(n)]
+    points = []
+    for i in range(n):
+        p: dict = {}
+        for j, d in enumerate(dists):
+            d.assign(p, d.draw(float(u[i, j]), i))
+        points.append(p)
+    return points
 
 
 class Case:
@@ -170,7 +248,10 @@ class Case:
     def expand(self, point: dict) -> list[tuple[str, str]]:
         """The run.py assignments of one design point (aliases expanded), after the fixed ones."""
         sets = []
+        geometry = {k: v for k, v in point.items() if k in GEOMETRY}
         for name, v in point.items():
+            if name in GEOMETRY:
+                continue
             if name == "@omega0_deg_s":
                 w = [float(self.default(f"target.omega0_TN_T.{c}")) for c in "xyz"]
                 norm = math.sqrt(sum(x * x for x in w))
@@ -189,7 +270,62 @@ class Case:
                 sets += [(f"chaser.v0_CN_N.{c}", repr(t + (a - t) * s)) for c, a, t in zip("xyz", vc, vt)]
             else:
                 sets.append((name, v if isinstance(v, str) else repr(v)))
+        if geometry:
+            sets += self.geometry_sets(geometry)
         return [tuple(a.split("=", 1)) for a in self.fixed] + sets
+
+    def _vec(self, name, comps="xyz"):
+        return tuple(float(self.default(f"{name}.{c}" if len(comps) == 3 else f"{name}_{c}")) for c in comps)
+
+    def geometry_sets(self, g: dict) -> list[tuple[str, str]]:
+        """The --set assignments of the derived geometry parameters (:data:`GEOMETRY`) of one point,
+        from the SSP's values (after --set) and fmu_common.cases: the target's orbit (RAAN, argument
+        of perigee), its attitude (the ECI direction of omega), then the chaser placed again in its
+        formation at d = controller.desired_distance_m, with its attitude and rate
+        (``cases.chaser_formation``, ``cases.chaser_attitude``)."""
+        C = _cases()
+        out = []
+        ra, dec = g.get("@omega_dir_ra_deg"), g.get("@omega_dir_dec_deg")
+        if (ra is None) != (dec is None):
+            raise UsageError("@omega_dir_ra_deg and @omega_dir_dec_deg go together (or @omega_dir=fib:N)")
+        num = {}
+        for k in ("@omega_dir_ra_deg", "@omega_dir_dec_deg", "@argp_deg", "@raan_deg", "@chaser_rate_factor"):
+            if k in g:
+                try:
+                    num[k] = float(g[k])
+                except (TypeError, ValueError):
+                    raise UsageError(f"{k}={g[k]}: not a number") from None
+                if not math.isfinite(num[k]):
+                    raise UsageError(f"{k}={g[k]}: must be finite")
+        r_t, v_t = self._vec("target.r0_TN_N"), self._vec("target.v0_TN_N")
+        if "@argp_deg" in num or "@raan_deg" in num:
+            try:
+                r_t, v_t = C.with_elements(r_t, v_t, num.get("@raan_deg"), num.get("@argp_deg"))
+            except ValueError as exc:
+                raise UsageError(f"@argp_deg/@raan_deg: {exc}") from None
+            out += [(f"target.r0_TN_N.{c}", repr(x)) for c, x in zip("xyz", r_t)]
+            out += [(f"target.v0_TN_N.{c}", repr(x)) for c, x in zip("xyz", v_t)]
+        if ra is not None:
+            w_T = self._vec("target.omega0_TN_T")
+            if not any(w_T):
+                raise UsageError("@omega_dir: the case's initial rate is zero (no direction to turn)")
+            q = C.target_attitude(w_T, direction(num["@omega_dir_ra_deg"], num["@omega_dir_dec_deg"]),
+                                  self._vec("target.q0_TN", "wxyz"))
+            out += [(f"target.q0_TN_{c}", repr(x)) for c, x in zip("wxyz", q)]
+        if any(k in g for k in ("@argp_deg", "@raan_deg", "@formation", "@chaser_rate_factor")):
+            formation = str(g.get("@formation", "along-track")).strip()
+            if formation not in C.FORMATIONS:
+                raise UsageError(f"@formation={formation}: one of {', '.join(C.FORMATIONS)}")
+            d = float(self.default("controller.desired_distance_m"))
+            r_c, v_c = C.chaser_formation(r_t, v_t, d, formation)
+            q_c, w_c = C.chaser_attitude(r_t, r_c, v_c)
+            k = num.get("@chaser_rate_factor", 1.0)
+            w_c = tuple(k * x for x in w_c)
+            out += [(f"chaser.r0_CN_N.{c}", repr(x)) for c, x in zip("xyz", r_c)]
+            out += [(f"chaser.v0_CN_N.{c}", repr(x)) for c, x in zip("xyz", v_c)]
+            out += [(f"chaser.q0_CN_{c}", repr(x)) for c, x in zip("wxyz", q_c)]
+            out += [(f"chaser.omega0_CN_C.{c}", repr(x)) for c, x in zip("xyz", w_c)]
+        return out
 
     def check(self, sets) -> None:
         """Names and types of the assignments (run.py's own check): UsageError if one is bad."""

@@ -26,12 +26,17 @@ class RunSpec:
     fail_if: tuple[str, ...] = ()
     warn_if: tuple[str, ...] = ()
     repo: str = str(REPO)                      #: where orchestrator/run.py lives (not hashed)
+    until: tuple[str, ...] = ()                #: run.py --until goals (hashed only when given)
+    no_case_conditions: bool = False           #: run.py --no-case-conditions (hashed only when set)
 
     @property
     def key(self) -> str:
         d = asdict(self)
         d.pop("repo")
         d.pop("ssp")                           # the content digest identifies the system
+        for k, default in (("until", ()), ("no_case_conditions", False)):
+            if not d[k] or d[k] == default:    # unset: the run ids of before these fields
+                d.pop(k)
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
     @classmethod
@@ -39,6 +44,7 @@ class RunSpec:
         d = dict(d)
         d["sets"] = tuple(tuple(x) for x in d["sets"])
         d["fail_if"], d["warn_if"] = tuple(d.get("fail_if", ())), tuple(d.get("warn_if", ()))
+        d["until"] = tuple(d.get("until", ()))
         return cls(**d)
 
     def argv(self, out_dir: Path) -> list[str]:
@@ -51,6 +57,10 @@ class RunSpec:
             cmd += ["--output-interval", repr(float(self.output_interval))]
         for name, value in self.sets:
             cmd += ["--set", f"{name}={value}"]
+        if self.no_case_conditions:
+            cmd += ["--no-case-conditions"]
+        for e in self.until:
+            cmd += ["--until", e]
         for e in self.fail_if:
             cmd += ["--fail-if", e]
         for e in self.warn_if:

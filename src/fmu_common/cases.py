@@ -16,7 +16,7 @@ import math
 from functools import lru_cache
 
 from eddybrake import orbit
-from eddybrake.vec import cross, dcm_to_quat, dot, norm, quat_rotate_inv, scale, sub, unit
+from eddybrake.vec import cross, dcm_to_quat, dot, norm, quat_mul, quat_rotate, quat_rotate_inv, scale, sub, unit
 
 DEG = math.pi / 180.0
 MU = orbit.MU_EARTH
@@ -51,12 +51,38 @@ def quat4(name):
 # --- geometry ---------------------------------------------------------------------------------
 
 def target_state(o: dict):
+    """The target's initial ECI state (r, v) of an orbit dict: ``kind`` "circular" (altitude_m,
+    inclination_deg) or "perigee_apogee" (perigee/apogee altitudes, inclination_deg).  Optional
+    keys, none given by seed 000 (docs/sensitivity.md sweeps them): ``raan_deg`` (default 0),
+    ``argp_deg`` (argument of perigee; default 0; ignored for a circular orbit) and ``nu_deg``
+    (true anomaly, or argument of latitude for a circular orbit; default 0: the start at perigee
+    or at the node).  Classical elements -> state: ``eddybrake.orbit.elements_to_state``
+    (Vallado algorithm 10)."""
+    raan, argp, nu = (o.get(k, 0.0) * DEG for k in ("raan_deg", "argp_deg", "nu_deg"))
     if o["kind"] == "circular":
-        r, v = orbit.circular_orbit_state(o["altitude_m"], o["inclination_deg"] * DEG)
+        r, v = orbit.circular_orbit_state(o["altitude_m"], o["inclination_deg"] * DEG, raan, nu)
         return tuple(r), tuple(v)
     el = orbit.perigee_apogee_elements(o["perigee_altitude_m"], o["apogee_altitude_m"])
     a, e = el[0], el[1]
-    r, v = orbit.elements_to_state(a, e, o["inclination_deg"] * DEG, 0.0, 0.0, 0.0, MU)
+    r, v = orbit.elements_to_state(a, e, o["inclination_deg"] * DEG, raan, argp, nu, MU)
+    return tuple(r), tuple(v)
+
+
+def with_elements(r_t, v_t, raan_deg=None, argp_deg=None):
+    """The same orbit (a, e, i and true anomaly kept) with another RAAN and/or argument of
+    perigee [deg] (None: keep the state's): ``orbit.state_to_elements`` then
+    ``orbit.elements_to_state``.  Refuses a circular orbit (no perigee) for ``argp_deg`` and an
+    equatorial one (no node) for ``raan_deg``: ValueError."""
+    a, e, i, raan, argp, nu = orbit.state_to_elements(r_t, v_t, MU)
+    if argp_deg is not None:
+        if e < 1e-6:
+            raise ValueError("the argument of perigee of a circular orbit is undefined (e < 1e-6)")
+        argp = argp_deg * DEG
+    if raan_deg is not None:
+        if math.sin(i) < 1e-9:
+            raise ValueError("the RAAN of an equatorial orbit is undefined (i = 0)")
+        raan = raan_deg * DEG
+    r, v = orbit.elements_to_state(a, e, i, raan, argp, nu, MU)
     return tuple(r), tuple(v)
 
 
@@ -76,15 +102,100 @@ def chaser_behind(r_t, v_t, d: float):
 
 def chaser_attitude(r_t, r_c, v_c):
     """Coil axis (C x) pointing at the target (eps_theta = 0), C z along the orbit normal; the
-    rate follows the line of sight (the orbital angular rate h / r^2)."""
+    rate follows the line of sight (the orbital angular rate h / r^2).  When the line of sight is
+    along the orbit normal (a cross-track formation), body z is along the radius instead."""
     x = unit(sub(r_t, r_c))
     h = cross(r_c, v_c)
-    z = unit(sub(h, scale(dot(h, x), x)))
+    z = sub(h, scale(dot(h, x), x))
+    if norm(z) <= 1e-9 * norm(h):             # line of sight along the orbit normal (cross-track
+        z = sub(r_c, scale(dot(r_c, x), x))   # formation): body z along the radius instead
+    z = unit(z)
     y = cross(z, x)
     dcm_NC = ((x[0], y[0], z[0]), (x[1], y[1], z[1]), (x[2], y[2], z[2]))
     q = dcm_to_quat(dcm_NC)
     omega_N = scale(1.0 / dot(r_c, r_c), h)
     return q, quat_rotate_inv(q, omega_N)
+
+
+#: formations of the chaser (seed 000 gives none; docs/sensitivity.md): the unit vector from the
+#: target to the chaser in the target's orbital frame (R radial out, T along-track, N orbit normal)
+FORMATIONS = {"along-track": (0.0, -1.0, 0.0), "radial": (-1.0, 0.0, 0.0), "cross-track": (0.0, 0.0, 1.0)}
+
+
+def rtn_axes(r_t, v_t):
+    """The target's orbital frame in ECI: R = r/|r|, N = h/|h|, T = N x R."""
+    R = unit(r_t)
+    N = unit(cross(r_t, v_t))
+    return R, cross(N, R), N
+
+
+def chaser_formation(r_t, v_t, d: float, formation="along-track"):
+    """The chaser's initial ECI state at distance d from the target in a formation.
+
+    ``"along-track"`` (our cases): :func:`chaser_behind`, on the target's orbit.  Any other
+    formation (a name of :data:`FORMATIONS` or an RTN direction (R, T, N), normalised): the
+    chaser at r_t + d e (e the direction in ECI) at rest in the target's orbital frame,
+    v_c = v_t + Omega x (d e) with Omega = h / r^2 the frame's rate: the relative position is
+    fixed in that frame at the start (held against the natural relative motion by the
+    distance loop)."""
+    if isinstance(formation, str):
+        if formation not in FORMATIONS:
+            raise ValueError(f"formation '{formation}': one of {', '.join(FORMATIONS)} or an RTN direction")
+        if formation == "along-track":
+            return chaser_behind(r_t, v_t, d)
+        formation = FORMATIONS[formation]
+    f = tuple(float(x) for x in formation)
+    if len(f) != 3 or not all(math.isfinite(x) for x in f) or norm(f) == 0.0:
+        raise ValueError(f"formation direction {formation}: three finite numbers, not all zero")
+    f = unit(f)
+    R, T, N = rtn_axes(r_t, v_t)
+    e = tuple(f[0] * R[k] + f[1] * T[k] + f[2] * N[k] for k in range(3))
+    dr = scale(d, e)
+    omega = scale(1.0 / dot(r_t, r_t), cross(r_t, v_t))
+    r_c = tuple(a + b for a, b in zip(r_t, dr))
+    v_c = tuple(a + b for a, b in zip(v_t, cross(omega, dr)))
+    return r_c, v_c
+
+
+def target_attitude(omega_T, direction_N, q_TN=(1.0, 0.0, 0.0, 0.0)):
+    """The target attitude q_TN (scalar first, body T -> ECI N as the FMU's q0_TN) that turns the
+    initial rate ``omega_T`` (body axes, as seed 000 prints it) to the ECI direction
+    ``direction_N``: the smallest rotation taking the current ECI direction of omega (under
+    ``q_TN``, default body axes = ECI) to ``direction_N``, composed with ``q_TN`` (Rodrigues'
+    formula; an opposite direction is turned by pi about an axis perpendicular to omega)."""
+    w_N = quat_rotate(q_TN, omega_T)
+    a, b = unit(w_N), unit(direction_N)
+    c = dot(a, b)
+    axis = cross(a, b)
+    if norm(axis) < 1e-12:
+        if c > 0.0:
+            return tuple(q_TN)
+        p = (1.0, 0.0, 0.0) if abs(a[0]) < 0.9 else (0.0, 1.0, 0.0)
+        axis = unit(cross(a, p))
+        q_rot = (0.0, axis[0], axis[1], axis[2])
+    else:
+        ang = math.atan2(norm(axis), c)
+        axis = unit(axis)
+        s = math.sin(0.5 * ang)
+        q_rot = (math.cos(0.5 * ang), s * axis[0], s * axis[1], s * axis[2])
+    q = quat_mul(q_rot, q_TN)
+    if q[0] < 0.0:
+        q = tuple(-x for x in q)
+    return tuple(x / math.sqrt(sum(y * y for y in q)) for x in q)
+
+
+def fibonacci_sphere(n: int):
+    """n unit vectors spread over the sphere (the Fibonacci lattice: z_k = 1 - (2k + 1)/n,
+    longitude k times the golden angle pi (3 - sqrt 5)); n >= 1."""
+    if not (isinstance(n, int) and n >= 1):
+        raise ValueError(f"fibonacci_sphere: n must be an integer >= 1, got {n}")
+    g = math.pi * (3.0 - math.sqrt(5.0))
+    out = []
+    for k in range(n):
+        z = 1.0 - (2 * k + 1) / n
+        rho = math.sqrt(max(0.0, 1.0 - z * z))
+        out.append((rho * math.cos(k * g), rho * math.sin(k * g), z))
+    return out
 
 
 # --- the parameter values ---------------------------------------------------------------------
@@ -95,8 +206,12 @@ def coupled_parameters(case: dict) -> dict[str, list[tuple[str, float, str | Non
     units; ``unit`` None for an Integer."""
     tg = case["target"]
     r_t, v_t = target_state(case["orbit"])
-    r_c, v_c = chaser_behind(r_t, v_t, case["distance_m"])
+    formation = case.get("formation", "along-track")
+    r_c, v_c = chaser_formation(r_t, v_t, case["distance_m"], formation)
     q_c, w_c = chaser_attitude(r_t, r_c, v_c)
+    w_c = scale(case.get("chaser_rate_factor", 1.0), w_c) if "chaser_rate_factor" in case else w_c
+    w_dir = tg.get("omega0_dir_N")               # None: body axes = ECI axes (our cases)
+    q_t = (1.0, 0.0, 0.0, 0.0) if w_dir is None else target_attitude(tuple(x * DEG for x in tg["omega0_deg_s"]), w_dir)
     onote = case["orbit"].get("note", "")
     w0 = tuple(x * DEG for x in tg["omega0_deg_s"])
     I_t, M_t, I_c = tg["inertia"], tg["tensor"], AGORA["inertia"]
@@ -119,8 +234,9 @@ def coupled_parameters(case: dict) -> dict[str, list[tuple[str, float, str | Non
     target += [(n, x, "m", f"initial position: {orbit_text}, ECI {onote}" if k == 0 else "")
                for k, (n, x) in enumerate(zip(vec3("r0_TN_N"), r_t))]
     target += [(n, x, "m/s", "initial velocity, ECI" if k == 0 else "") for k, (n, x) in enumerate(zip(vec3("v0_TN_N"), v_t))]
-    target += [(n, x, "1", "initial attitude: body axes = ECI axes (the paper gives none)" if k == 0 else "")
-               for k, (n, x) in enumerate(zip(quat4("q0_TN"), (1.0, 0.0, 0.0, 0.0)))]
+    att_text = ("initial attitude: body axes = ECI axes (the paper gives none)" if w_dir is None
+                else f"initial attitude: omega along ECI {tuple(w_dir)} (the paper gives none)")
+    target += [(n, x, "1", att_text if k == 0 else "") for k, (n, x) in enumerate(zip(quat4("q0_TN"), q_t))]
     target += [(n, x, "rad/s", f"initial rate {tg['omega0_deg_s']} deg/s in target axes" if k == 0 else "")
                for k, (n, x) in enumerate(zip(vec3("omega0_TN_T"), w0))]
     chaser = [("mass_kg", AGORA["mass_kg"], "kg", "Agora chaser (seed 000 sec. IV.D)")]
@@ -131,7 +247,9 @@ def coupled_parameters(case: dict) -> dict[str, list[tuple[str, float, str | Non
                ("coil_turns", COIL["turns"], "1", ""), ("coil_current_A", COIL["current_A"], "A", "")]
     chaser += [(n, x, "1", "coil axis along body x" if k == 0 else "") for k, (n, x) in enumerate(zip(vec3("coil_axis_C"), (1.0, 0.0, 0.0)))]
     chaser += [(n, x, "m", "coil at the chaser COG" if k == 0 else "") for k, (n, x) in enumerate(zip(vec3("coil_offset_C"), (0.0, 0.0, 0.0)))]
-    chaser += [(n, x, "m", f"initial position: on the target's orbit, {case['distance_m']:g} m behind (along-track)" if k == 0 else "")
+    chaser += [(n, x, "m", (f"initial position: on the target's orbit, {case['distance_m']:g} m behind (along-track)"
+                          if formation == "along-track" else f"initial position: {case['distance_m']:g} m from the target, "
+                          f"formation {formation}, at rest in the target's orbital frame") if k == 0 else "")
                for k, (n, x) in enumerate(zip(vec3("r0_CN_N"), r_c))]
     chaser += [(n, x, "m/s", "") for n, x in zip(vec3("v0_CN_N"), v_c)]
     chaser += [(n, x, "1", "initial attitude: coil axis on the target (eps_theta = 0), body z along the orbit normal" if k == 0 else "")
