@@ -1,0 +1,643 @@
+#!/usr/bin/env python3
+"""Sensitivity of the de-tumbling to the choices seed 000 leaves open, and the Ariane-5 ΔV
+optimisation (issue 19 points 2 and 3; docs/sensitivity.md).
+
+    python tools/sensitivity.py ariane4  [--out docs/data/sensitivity_ariane4.json]
+    python tools/sensitivity.py ariane5  [--out docs/data/sensitivity_ariane5.json]
+    python tools/sensitivity.py optimise-ariane5 [--out docs/data/optimise_ariane5.json]
+
+Each command is a set of sweeps (orchestrator/sweep: the same run specs, run folders and Dask
+executor as ``python orchestrator/sweep.py grid``) over the choices the paper does not state:
+the ECI direction of the target's initial ω (a Fibonacci set over the sphere at the printed body
+rates, i.e. the target's attitude), the formation (along-track, radial, cross-track line of
+sight), the GTO's argument of perigee and RAAN (ariane5), the chaser's initial rate and the seed
+of the χ inaccuracy.  The derived parameters (``@omega_dir_*``, ``@formation``, ``@argp_deg``,
+``@raan_deg``, ``@chaser_rate_factor``) are expanded by ``orchestrator.sweep.designs.Case`` from
+``fmu_common.cases`` into consistent ``--set`` assignments of both bodies.
+
+ariane4: every run is a full run to |ω_t| <= 3 deg/s (~26 s of wall time each), then the
+nominal ΔV optimum of docs/sweeps.md re-run at some of the geometries.
+
+ariane5: full runs cost ~150 s, so every choice is first run over a proxy horizon (the first
+5 days: the mean decay rate of |ω_t| and the ΔV rate); three points are run in full (ours, the
+fastest proxy, and one from the middle; the fastest to 4 deg/s as well), and the proxy's
+prediction of the full time is compared with them.
+
+optimise-ariane5: ``sweep.py optimise`` on ssp/ariane5.ssp (stability-gated, eq 43 bounds) with a
+small budget (2-day proxy horizon, popsize 4, 4 generations, x0 = the case's τ_m), then the
+optimum run in full at our geometry and over the proxy horizon at a few geometries of the
+sensitivity study, beside ours.
+
+Writes docs/data/<study>.json (the contract of /work/notes/numbers.md: ``command`` re-runs it),
+docs/figures/sens_*.png and a table of every run under results/sensitivity/<study>/runs.csv.
+Runs under ``nice`` (os.nice(10)) with 2 Dask workers by default.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "src"))
+
+from orchestrator.sweep.constraints import constraint_exprs  # noqa: E402
+from orchestrator.sweep.designs import Case, UsageError, grid_design, parse_param  # noqa: E402
+from orchestrator.sweep.executors import DaskExecutor, SerialExecutor, execute  # noqa: E402
+
+FIG = REPO / "docs" / "figures"
+DATA = REPO / "docs" / "data"
+#: the paper's numbers (seed 000 sec. V.A, V.B)
+PAPER = {"ariane4_dv": 20.24, "ariane5_dv": 17.6, "ariane5_months_to_4": 4.0}
+#: the nominal ΔV optimum of docs/sweeps.md ("Answers for Ariane-4")
+A4_OPTIMUM = (4.677, 2.4404, 812.55, 9.956, 2.1942)
+A5_TAU = (50.0, 30.0, 3000.0, 10.0, 6.0)
+TAU = tuple(f"controller.tau_m{i}" for i in range(1, 6))
+#: the eq 43 bounds of the sweeps (defaults of orchestrator/sweep.py), watched at every step
+EQ43 = [c for _, c in constraint_exprs(SimpleNamespace(no_constraints=False, max_eps_r=0.01, max_pointing_deg=1.0,
+                                                       max_eps_a_dot_deg_s=None, max_omega_c_deg_s=1.0))]
+#: the case failure conditions of ssp/make_cases.py (kept when a run drops the case's goal)
+CASE_FAIL = ["controller.distance_m < 3", "abs(controller.eps_r) > 0.5", "controller.pointing_angle_deg > 30"]
+DAY = 86400.0
+N_SPHERE = 10
+A5_PROXY_S = 5 * DAY
+A5_OPT = dict(stop_time=2 * DAY, popsize=4, maxiter=3)
+
+
+# --- runs -------------------------------------------------------------------------------------
+
+class Runner:
+    """The runs of one study on one SSP: items -> run specs -> rows (orchestrator.sweep)."""
+
+    def __init__(self, ssp: str, args):
+        self.case = Case(str(REPO / ssp), [])
+        self.ssp = ssp
+        self.runs_dir = Path(args.runs_dir)
+        self.quiet = args.quiet
+        self.executor = SerialExecutor() if args.serial else DaskExecutor(None, args.workers)
+
+    def __enter__(self):
+        self.ex = self.executor.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        return self.executor.__exit__(*exc)
+
+    def sets(self, item) -> list:
+        sets = self.case.expand(item["point"])
+        if item.get("tau"):
+            sets += [(n, repr(float(t))) for n, t in zip(TAU, item["tau"])]
+        self.case.check(sets)
+        return sets
+
+    def run(self, items: list[dict], desc: str) -> list[dict]:
+        from dataclasses import replace
+        specs = []
+        for it in items:
+            s = self.case.spec(self.sets(it), it.get("stop"), it.get("interval", 600.0), warn_if=EQ43)
+            if it.get("until"):
+                s = replace(s, until=tuple(it["until"]), no_case_conditions=True, fail_if=tuple(CASE_FAIL))
+            specs.append(s)
+        rows = execute(specs, self.ex, self.runs_dir, None, any(it.get("keep_csv") for it in items),
+                       self.quiet, desc=desc)
+        out = []
+        for it, s, r in zip(items, specs, rows):
+            r = dict(r)
+            r.update(group=it["group"], label=it["label"], run_dir=str(self.runs_dir / s.key))
+            r.update({k: v for k, v in it["point"].items()})
+            r.update(self.geometry(s.sets))
+            out.append(r)
+        return out
+
+    def geometry(self, sets) -> dict:
+        """The initial angular momentum's direction cosines in the target's perifocal frame
+        (P apse line or, circular, initial radius; Q; W orbit normal) and with the initial line
+        of sight (target -> chaser), from the run's assignments."""
+        from eddybrake import orbit
+        from eddybrake.vec import cross, dot, norm, quat_rotate, scale, sub, unit
+        s = dict(sets)
+
+        def vec(name, comps="xyz"):
+            keys = [f"{name}.{c}" if len(comps) == 3 else f"{name}_{c}" for c in comps]
+            return tuple(float(s[k]) if k in s else float(self.case.default(k)) for k in keys)
+        r, v = vec("target.r0_TN_N"), vec("target.v0_TN_N")
+        q, w = vec("target.q0_TN", "wxyz"), vec("target.omega0_TN_T")
+        inertia = [float(s.get(f"target.inertia_T_{c}", self.case.default(f"target.inertia_T_{c}"))) for c in ("xx", "yy", "zz")]
+        L = unit(quat_rotate(q, tuple(i * x for i, x in zip(inertia, w))))
+        h = cross(r, v)
+        W = unit(h)
+        ecc = sub(scale(1.0 / orbit.MU_EARTH, cross(v, h)), unit(r))
+        P = unit(ecc) if norm(ecc) > 1e-6 else unit(r)
+        Q = cross(W, P)
+        los = unit(sub(vec("chaser.r0_CN_N"), r))
+        return {"L_P": dot(L, P), "L_Q": dot(L, Q), "L_W": dot(L, W), "L_los": dot(L, los)}
+
+
+def item(group, label, point=None, **kw):
+    return dict(group=group, label=label, point=dict(point or {}), **kw)
+
+
+def sphere_items(n: int, **kw) -> list[dict]:
+    pts = grid_design([parse_param(f"@omega_dir=fib:{n}")])
+    return [item("omega_dir", f"dir{k:02d}", p, **kw) for k, p in enumerate(pts)]
+
+
+def ok(r) -> bool:
+    return r.get("status") == "ok" and r.get("constraints_ok", True) is not False
+
+
+def curve(r, cols=("time", "target.omega_norm_deg_s", "controller.dv_sum_m_s", "controller.dv_combined_m_s")):
+    from orchestrator.results_csv import read_columns
+    p = Path(r["run_dir"]) / "results.csv"
+    return read_columns(p, list(cols)) if p.is_file() else None
+
+
+def crossing(c, level):
+    """(time, ΔV eq 42, ΔV |F1+F2|) where |ω_t| first falls to ``level`` (linear between rows)."""
+    import numpy as np
+    w = c["target.omega_norm_deg_s"]
+    idx = np.nonzero(w <= level)[0]
+    if not len(idx):
+        return None
+    k = int(idx[0])
+    if k == 0:
+        return 0.0, 0.0, 0.0
+    f = (w[k - 1] - level) / (w[k - 1] - w[k])
+    lerp = lambda a: float(a[k - 1] + f * (a[k] - a[k - 1]))  # noqa: E731
+    return lerp(c["time"]), lerp(c["controller.dv_sum_m_s"]), lerp(c["controller.dv_combined_m_s"])
+
+
+# --- outputs ----------------------------------------------------------------------------------
+
+def write_rows(rows, path: Path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    keys = []
+    for r in rows:
+        keys += [k for k in r if k not in keys]
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+
+
+def commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True,
+                              timeout=10).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def write_json(study, out, argv, description, values, t0):
+    clean = {}
+    for k, v in values.items():
+        if isinstance(v, float) and not math.isfinite(v):
+            v = None
+        clean[k] = v
+    doc = {"study": study, "command": argv, "description": description,
+           "generated_at": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+           "commit": commit(), "wall_s": round(time.perf_counter() - t0, 1), "values": clean}
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    Path(out).write_text(json.dumps(doc, indent=1, sort_keys=False) + "\n")
+    print(f"-> {out} ({doc['wall_s']} s)")
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def sphere_map(rows, key, label, title, path, marks=()):
+    """Scatter of a sphere design on (right ascension, declination), coloured by ``key``."""
+    plt = _plt()
+    pts = [r for r in rows if r["group"] == "omega_dir"]
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    good = [r for r in pts if r.get(key) is not None]
+    bad = [r for r in pts if r.get(key) is None]
+    sc = ax.scatter([r["@omega_dir_ra_deg"] for r in good], [r["@omega_dir_dec_deg"] for r in good],
+                    c=[r[key] for r in good], s=160, cmap="viridis", edgecolors="k")
+    for r in good:
+        ax.annotate(f"{r[key]:.3g}", (r["@omega_dir_ra_deg"], r["@omega_dir_dec_deg"]), textcoords="offset points",
+                    xytext=(0, 9), ha="center", fontsize=7)
+    if bad:
+        ax.scatter([r["@omega_dir_ra_deg"] for r in bad], [r["@omega_dir_dec_deg"] for r in bad], marker="x",
+                   c="r", s=60, label="not reached / failed")
+    for (ra, dec, text, m) in marks:
+        ax.scatter([ra], [dec], marker=m, s=90, facecolors="none", edgecolors="r")
+        ax.annotate(text, (ra, dec), textcoords="offset points", xytext=(6, -10), fontsize=7, color="r")
+    fig.colorbar(sc, ax=ax, label=label)
+    ax.set_xlim(-5, 365)
+    ax.set_ylim(-92, 92)
+    ax.set_xlabel("right ascension of the initial ω (ECI) [deg]")
+    ax.set_ylabel("declination of the initial ω [deg]")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    if bad:
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def scatter_vs(rows, xkey, ykey, xlabel, ylabel, title, path, base_y=None):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    groups = sorted({r["group"] for r in rows})
+    for g in groups:
+        pts = [r for r in rows if r["group"] == g and r.get(ykey) is not None]
+        ax.scatter([abs(r[xkey]) for r in pts], [r[ykey] for r in pts], label=g, s=30)
+    if base_y is not None:
+        ax.axhline(base_y, color="k", lw=0.8, ls="--", label="ours")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def bars(rows, keys, labels, title, path, paper=None):
+    """One bar per run (grouped by choice) for each of ``keys``."""
+    plt = _plt()
+    fig, axes = plt.subplots(len(keys), 1, figsize=(9, 2.6 * len(keys)), sharex=True)
+    axes = axes if len(keys) > 1 else [axes]
+    names = [f"{r['group']}:{r['label']}" for r in rows]
+    for ax, k, lab in zip(axes, keys, labels):
+        vals = [r.get(k) if r.get(k) is not None else float("nan") for r in rows]
+        ax.bar(range(len(rows)), vals, color=[f"C{sorted({x['group'] for x in rows}).index(r['group'])}" for r in rows])
+        ax.set_ylabel(lab, fontsize=8)
+        ax.grid(axis="y", alpha=0.3)
+        if paper and k in paper:
+            ax.axhline(paper[k], color="r", ls="--", lw=1, label="paper")
+            ax.legend(fontsize=7)
+    axes[-1].set_xticks(range(len(rows)))
+    axes[-1].set_xticklabels(names, rotation=70, fontsize=7, ha="right")
+    axes[0].set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def spread(vals):
+    v = [x for x in vals if x is not None]
+    if not v:
+        return None, None, None
+    return min(v), max(v), (max(v) - min(v))
+
+
+# --- ariane4 ----------------------------------------------------------------------------------
+
+def study_ariane4(args, argv, t0):
+    items = [item("ours", "ours")]
+    items += sphere_items(N_SPHERE)
+    items += [item("formation", f, {"@formation": f}) for f in ("radial", "cross-track")]
+    items += [item("chaser_rate", f"x{k:g}", {"@chaser_rate_factor": k}) for k in (0.0, 3.0)]
+    items += [item("seed", f"seed{k}", {"controller.seed": k}) for k in (2, 3)]
+    with Runner("ssp/ariane4.ssp", args) as R:
+        rows = R.run(items, "ariane4 choices")
+        for r in rows:
+            r["time_days"] = r["time_to_threshold_s"] / DAY if ok(r) and r.get("time_to_threshold_s") else None
+            r["dv_eq42"] = r.get("delta_v_m_s") if r["time_days"] else None
+            r["dv_comb"] = r.get("delta_v_combined_m_s") if r["time_days"] else None
+        sph = [r for r in rows if r["group"] == "omega_dir" and r["time_days"]]
+        fast = min(sph, key=lambda r: r["time_days"])
+        slow = max(sph, key=lambda r: r["time_days"])
+        opt_items = [item("optimum", "ours", tau=A4_OPTIMUM),
+                     item("optimum", "radial", {"@formation": "radial"}, tau=A4_OPTIMUM),
+                     item("optimum", "cross-track", {"@formation": "cross-track"}, tau=A4_OPTIMUM),
+                     item("optimum", fast["label"], {k: fast[k] for k in ("@omega_dir_ra_deg", "@omega_dir_dec_deg")},
+                          tau=A4_OPTIMUM)]
+        orows = R.run(opt_items, "ariane4 optimum")
+        for r in orows:
+            r["time_days"] = r["time_to_threshold_s"] / DAY if ok(r) and r.get("time_to_threshold_s") else None
+            r["dv_eq42"] = r.get("delta_v_m_s") if r["time_days"] else None
+            r["dv_comb"] = r.get("delta_v_combined_m_s") if r["time_days"] else None
+    allrows = rows + orows
+    write_rows(allrows, REPO / "results" / "sensitivity" / "ariane4" / "runs.csv")
+    FIG.mkdir(parents=True, exist_ok=True)
+    base = rows[0]
+    sphere_map(rows, "time_days", "time to 3 deg/s [days]", "ariane4: time to |ω_t| ≤ 3 deg/s over the ECI direction "
+               "of ω0 (|ω0| = 10.05 deg/s, body rates as printed)", FIG / "sens_ariane4_sphere_time.png",
+               marks=[(45.0, 35.26, "ours (1,1,1)", "o"), (0.0, 90.0, "orbit normal", "^")])
+    sphere_map(rows, "dv_eq42", "ΔV eq 42 [m/s]", "ariane4: ΔV (eq 42 as printed) to 3 deg/s over the ECI direction of ω0",
+               FIG / "sens_ariane4_sphere_dv.png", marks=[(45.0, 35.26, "ours (1,1,1)", "o"), (0.0, 90.0, "orbit normal", "^")])
+    bars(allrows, ["time_days", "dv_eq42", "dv_comb"], ["time to 3 deg/s [d]", "ΔV eq 42 [m/s]", "ΔV |F1+F2| [m/s]"],
+         "ariane4: every choice (full runs to 3 deg/s); optimum = the nominal ΔV optimum of docs/sweeps.md",
+         FIG / "sens_ariane4_choices.png", paper={"dv_eq42": PAPER["ariane4_dv"], "dv_comb": PAPER["ariane4_dv"]})
+    scatter_vs([r for r in rows if r["group"] in ("omega_dir", "ours")], "L_W", "time_days",
+               "|cos| of the initial angular momentum with the orbit normal", "time to 3 deg/s [days]",
+               "ariane4: time against the orbit-normal share of L0", FIG / "sens_ariane4_time_vs_LW.png",
+               base_y=base["time_days"])
+    v = {}
+    for r in allrows:
+        p = f"{r['group']}.{r['label']}"
+        for k in ("time_days", "dv_eq42", "dv_comb"):
+            v[f"{p}.{k}"] = r[k]
+        v[f"{p}.status"] = r.get("status")
+        v[f"{p}.constraints_ok"] = r.get("constraints_ok")
+    for r in rows:
+        if r["group"] == "omega_dir":
+            p = f"omega_dir.{r['label']}"
+            v[p + ".ra_deg"], v[p + ".dec_deg"] = r["@omega_dir_ra_deg"], r["@omega_dir_dec_deg"]
+            v[p + ".L_W"] = r["L_W"]
+    for k in ("time_days", "dv_eq42", "dv_comb"):
+        lo, hi, _ = spread([r[k] for r in sph])
+        v[f"sphere.{k}.min"], v[f"sphere.{k}.max"] = lo, hi
+        v[f"sphere.{k}.reached"] = len(sph)
+        allk = [r[k] for r in rows if r[k] is not None]
+        v[f"all.{k}.min"], v[f"all.{k}.max"] = min(allk), max(allk)
+    v["sphere.n"] = N_SPHERE
+    v["sphere.fastest"], v["sphere.slowest"] = fast["label"], slow["label"]
+    v["paper.dv_m_s"] = PAPER["ariane4_dv"]
+    near = [f"{r['group']}.{r['label']}" for r in allrows if r["dv_eq42"] and abs(r["dv_eq42"] / PAPER["ariane4_dv"] - 1) <= 0.05]
+    nearc = [f"{r['group']}.{r['label']}" for r in allrows if r["dv_comb"] and abs(r["dv_comb"] / PAPER["ariane4_dv"] - 1) <= 0.05]
+    v["paper_within_5pct.eq42"] = ",".join(near) or "none"
+    v["paper_within_5pct.comb"] = ",".join(nearc) or "none"
+    v["paper_within_5pct.eq42_n"], v["paper_within_5pct.comb_n"] = len(near), len(nearc)
+    v["runs"] = len(allrows)
+    write_json("sensitivity_ariane4", args.out, argv,
+               "Ariane-4 sensitivity to the unstated choices (omega direction over a 10-point Fibonacci sphere, "
+               "formation, chaser rate, chi seed) and the docs/sweeps.md nominal optimum at four geometries: 23 full "
+               "runs to 3 deg/s, ~6 min wall at 2 workers", v, t0)
+
+
+# --- ariane5 ----------------------------------------------------------------------------------
+
+def _proxy(r):
+    """Mean decay rate [deg/s per day] and ΔV rates [m/s per day] over the proxy horizon."""
+    if not ok(r) or not r.get("sim_time_s"):
+        return
+    T = r["sim_time_s"] / DAY
+    r["decay_deg_s_day"] = (r["omega0_deg_s"] - r["omega_final_deg_s"]) / T
+    r["dv_rate"] = r["delta_v_m_s"] / T
+    r["dvc_rate"] = r["delta_v_combined_m_s"] / T
+
+
+def study_ariane5(args, argv, t0):
+    import numpy as np
+    P = A5_PROXY_S
+    items = [item("ours", "ours", stop=P)]
+    items += sphere_items(N_SPHERE, stop=P)
+    items += [item("argp", f"argp{a:g}", {"@argp_deg": float(a)}, stop=P) for a in (45, 90, 135, 180, 270)]
+    items += [item("raan", f"raan{a:g}", {"@raan_deg": float(a)}, stop=P) for a in (90, 180)]
+    items += [item("formation", f, {"@formation": f}, stop=P) for f in ("radial", "cross-track")]
+    items += [item("chaser_rate", f"x{k:g}", {"@chaser_rate_factor": k}, stop=P) for k in (0.0, 3.0)]
+    items += [item("seed", f"seed{k}", {"controller.seed": k}, stop=P) for k in (2, 3)]
+    with Runner("ssp/ariane5.ssp", args) as R:
+        rows = R.run(items, "ariane5 proxies")
+        for r in rows:
+            _proxy(r)
+        good = [r for r in rows if r.get("decay_deg_s_day")]
+        fast = max(good, key=lambda r: r["decay_deg_s_day"])
+        ranked = sorted(good, key=lambda r: r["decay_deg_s_day"])
+        mid = ranked[len(ranked) // 2]
+        if mid is rows[0] or mid is fast:
+            mid = ranked[len(ranked) // 2 - 1]
+        full_items = [item("full", "ours", {}, keep_csv=True, interval=3600.0, stop=2e7,
+                           until=["target.omega_norm_deg_s <= 6"]),
+                      item("full", fast["group"] + "." + fast["label"], _geom(fast), keep_csv=True, interval=3600.0,
+                           stop=2.6e7, until=["target.omega_norm_deg_s <= 4"]),
+                      item("full", mid["group"] + "." + mid["label"], _geom(mid), keep_csv=True, interval=3600.0,
+                           stop=2e7, until=["target.omega_norm_deg_s <= 6"])]
+        frows = R.run(full_items, "ariane5 full runs")
+    for r in frows:
+        c = curve(r)
+        r["curve"] = c
+        for lev in (6, 4):
+            x = crossing(c, lev) if c is not None else None
+            r[f"t{lev}_days"], r[f"dv{lev}_eq42"], r[f"dv{lev}_comb"] = (x[0] / DAY, x[1], x[2]) if x else (None,) * 3
+    write_rows(rows + [{k: v for k, v in r.items() if k != "curve"} for r in frows],
+               REPO / "results" / "sensitivity" / "ariane5" / "runs.csv")
+    # the proxy's prediction of the full time: t_full ~ t_ours * rate_ours / rate
+    base = rows[0]
+    src = {"ours": base, fast["group"] + "." + fast["label"]: fast, mid["group"] + "." + mid["label"]: mid}
+    for r in rows:
+        if r.get("decay_deg_s_day") and frows[0]["t6_days"]:
+            r["t6_pred_days"] = frows[0]["t6_days"] * base["decay_deg_s_day"] / r["decay_deg_s_day"]
+            r["dv6_pred_eq42"] = r["dv_rate"] * r["t6_pred_days"]
+            r["dv6_pred_comb"] = r["dvc_rate"] * r["t6_pred_days"]
+    pred = [(src[r["label"]].get("t6_pred_days"), r["t6_days"]) for r in frows]
+    # figures
+    FIG.mkdir(parents=True, exist_ok=True)
+    marks = [(0.0, 0.0, "apse line (P)", "s"), (270.0, 84.0, "orbit normal", "^")]
+    sphere_map(rows, "decay_deg_s_day", "mean decay of |ω_t| over 5 days [deg/s per day]",
+               "ariane5: decay over the first 5 days against the ECI direction of ω0 (body rates (6, 4, 7) deg/s)",
+               FIG / "sens_ariane5_sphere_decay.png", marks=marks + [(33.69, 44.13, "ours (6,4,7)", "o")])
+    scatter_vs([r for r in rows if r.get("decay_deg_s_day")], "L_W", "decay_deg_s_day",
+               "|cos| of the initial angular momentum with the orbit normal W", "decay over 5 days [deg/s per day]",
+               "ariane5: decay rate against the orbit-normal share of L0 (all choices)", FIG / "sens_ariane5_decay_vs_LW.png",
+               base_y=base["decay_deg_s_day"])
+    scatter_vs([r for r in rows if r.get("decay_deg_s_day")], "L_P", "decay_deg_s_day",
+               "|cos| of the initial angular momentum with the apse line P", "decay over 5 days [deg/s per day]",
+               "ariane5: decay rate against the apse-line share of L0 (all choices)", FIG / "sens_ariane5_decay_vs_LP.png",
+               base_y=base["decay_deg_s_day"])
+    bars(rows, ["decay_deg_s_day", "dv_rate", "t6_pred_days"],
+         ["decay [deg/s/day]", "ΔV eq 42 rate [m/s/day]", "predicted days to 6 deg/s"],
+         "ariane5: every choice over the 5-day proxy horizon", FIG / "sens_ariane5_choices.png")
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    for r in frows:
+        c = r["curve"]
+        if c is None:
+            continue
+        ax[0].plot(c["time"] / DAY, c["target.omega_norm_deg_s"], label=r["label"])
+        ax[1].plot(c["time"] / DAY, c["controller.dv_sum_m_s"], label=r["label"] + " (eq 42)")
+    ax[0].axhline(6, color="k", lw=0.7, ls=":")
+    ax[0].axhline(4, color="k", lw=0.7, ls=":")
+    ax[0].scatter([4 * 30.44], [4], marker="*", s=150, c="r", zorder=5, label="paper: ~4 months to 4 deg/s")
+    ax[1].axhline(PAPER["ariane5_dv"], color="r", ls="--", lw=1, label="paper: 17.6 m/s to 6 deg/s")
+    ax[0].set_xlabel("time [days]")
+    ax[1].set_xlabel("time [days]")
+    ax[0].set_ylabel("|ω_t| [deg/s]")
+    ax[1].set_ylabel("ΔV [m/s]")
+    for a in ax:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7)
+    ax[0].set_title("ariane5 full runs: |ω_t| (recorded every hour)", fontsize=9)
+    ax[1].set_title("cumulative ΔV (eq 42 as printed)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(FIG / "sens_ariane5_full.png", dpi=110)
+    plt.close(fig)
+    # values
+    v = {"proxy_days": P / DAY}
+    for r in rows:
+        p = f"{r['group']}.{r['label']}"
+        for k in ("decay_deg_s_day", "dv_rate", "dvc_rate", "t6_pred_days", "dv6_pred_eq42", "dv6_pred_comb",
+                  "L_P", "L_W"):
+            v[f"{p}.{k}"] = r.get(k)
+        v[f"{p}.status"] = r.get("status")
+        v[f"{p}.constraints_ok"] = r.get("constraints_ok")
+        if r["group"] == "omega_dir":
+            v[p + ".ra_deg"], v[p + ".dec_deg"] = r["@omega_dir_ra_deg"], r["@omega_dir_dec_deg"]
+    for r in frows:
+        p = f"full.{r['label']}"
+        for k in ("t6_days", "dv6_eq42", "dv6_comb", "t4_days", "dv4_eq42", "dv4_comb"):
+            v[f"{p}.{k}"] = r.get(k)
+        v[f"{p}.status"] = r.get("status")
+        v[f"{p}.t6_pred_days"] = src[r["label"]].get("t6_pred_days")
+    v["full.fastest"], v["full.middle"] = fast["group"] + "." + fast["label"], mid["group"] + "." + mid["label"]
+    errs = [abs(a / b - 1) for a, b in pred if a and b]
+    v["proxy.max_rel_err_t6"] = max(errs) if errs else None
+    if len([1 for a, b in pred if a and b]) >= 3:
+        a = np.array([x for x, y in pred if x and y])
+        b = np.array([y for x, y in pred if x and y])
+        v["proxy.pearson_t6"] = float(np.corrcoef(a, b)[0, 1])
+    for grp in ("omega_dir", "argp", "raan", "formation", "chaser_rate", "seed"):
+        g = [r for r in rows if r["group"] == grp and r.get("decay_deg_s_day")]
+        for k in ("decay_deg_s_day", "dv_rate", "t6_pred_days", "dv6_pred_eq42"):
+            lo, hi, _ = spread([r.get(k) for r in g])
+            v[f"{grp}.{k}.min"], v[f"{grp}.{k}.max"] = lo, hi
+    allp = [r for r in rows if r.get("t6_pred_days")]
+    for k in ("t6_pred_days", "dv6_pred_eq42", "dv6_pred_comb"):
+        v[f"all.{k}.min"] = min(r[k] for r in allp)
+        v[f"all.{k}.max"] = max(r[k] for r in allp)
+    v["paper.dv_m_s"], v["paper.months_to_4"] = PAPER["ariane5_dv"], PAPER["ariane5_months_to_4"]
+    v["paper.days_to_4"] = PAPER["ariane5_months_to_4"] * 30.44
+    v["runs"] = len(rows) + len(frows)
+    write_json("sensitivity_ariane5", args.out, argv,
+               "Ariane-5 sensitivity to the unstated choices (omega direction over a 10-point Fibonacci sphere, "
+               "argument of perigee, RAAN, formation, chaser rate, chi seed) over a 5-day proxy horizon (24 runs), "
+               "and 3 full runs (ours, the fastest, a middle one; the fastest to 4 deg/s) that calibrate the proxy: "
+               "~12 min wall at 2 workers", v, t0)
+
+
+def _geom(r):
+    return {k: r[k] for k in r if k.startswith("@") or k == "controller.seed"}
+
+
+# --- optimise-ariane5 -------------------------------------------------------------------------
+
+def study_optimise_ariane5(args, argv, t0):
+    out = REPO / "results" / "sensitivity" / "optimise_ariane5"
+    cmd = [sys.executable, str(REPO / "orchestrator" / "sweep.py"), "optimise", "--ssp", str(REPO / "ssp" / "ariane5.ssp"),
+           "--stop-time", repr(A5_OPT["stop_time"]), "--popsize", str(A5_OPT["popsize"]), "--maxiter", str(A5_OPT["maxiter"]),
+           "--x0", ",".join(f"{t:g}" for t in A5_TAU), "--out", str(out), "--runs-dir", str(args.runs_dir),
+           "--output-interval", "600", "--seed", "12345"]
+    cmd += ["--serial"] if args.serial else ["--workers", str(args.workers)]
+    if args.quiet:
+        cmd.append("--quiet")
+    t1 = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=REPO)
+    if proc.returncode != 0:
+        raise SystemExit(f"error: sweep.py optimise exited with status {proc.returncode}")
+    opt_wall = time.perf_counter() - t1
+    best = json.loads((out / "best.json").read_text())
+    tau = tuple(best["best_tau_m"])
+    with open(out / "results.csv") as f:
+        table = list(csv.DictReader(f))
+    P = A5_PROXY_S
+    geoms = [("ours", {}), ("radial", {"@formation": "radial"}), ("argp90", {"@argp_deg": 90.0})]
+    items = [item("full", "ours", {}, stop=2e7, interval=3600.0, keep_csv=True, until=["target.omega_norm_deg_s <= 6"]),
+             item("full", "optimum", {}, tau=tau, stop=2e7, interval=3600.0, keep_csv=True,
+                  until=["target.omega_norm_deg_s <= 6"])]
+    for g, p in geoms:
+        items.append(item("proxy_ours", g, p, stop=P))
+        items.append(item("proxy_optimum", g, p, tau=tau, stop=P))
+    with Runner("ssp/ariane5.ssp", args) as R:
+        rows = R.run(items, "ariane5 optimum")
+    for r in rows:
+        if r["group"] == "full":
+            c = curve(r)
+            x = crossing(c, 6) if c is not None else None
+            r["t6_days"], r["dv6_eq42"], r["dv6_comb"] = (x[0] / DAY, x[1], x[2]) if x else (None,) * 3
+        else:
+            _proxy(r)
+    write_rows(rows, out / "reruns.csv")
+    v = {"budget.stop_time_s": A5_OPT["stop_time"], "budget.popsize": A5_OPT["popsize"],
+         "budget.maxiter": A5_OPT["maxiter"], "budget.evaluated": len(table),
+         "budget.simulated": sum(1 for t in table if t.get("status") not in ("gated", "")),
+         "optimise_wall_s": round(opt_wall, 1), "generations": best.get("generations", best.get("nit"))}
+    for i, t in enumerate(tau):
+        v[f"best.tau_m{i + 1}"] = t
+    v["best.objective"] = best["best_objective"]
+    v["x0.objective"] = best.get("x0_objective")
+    for r in rows:
+        p = f"{r['group']}.{r['label']}"
+        for k in ("t6_days", "dv6_eq42", "dv6_comb", "decay_deg_s_day", "dv_rate", "dvc_rate"):
+            if r.get(k) is not None:
+                v[f"{p}.{k}"] = r[k]
+        v[f"{p}.status"] = r.get("status")
+        v[f"{p}.constraints_ok"] = r.get("constraints_ok")
+        for k in ("max_abs_eps_r", "max_pointing_deg"):
+            if r["group"] == "full" and r.get(k) is not None:
+                v[f"{p}.{k}"] = r[k]
+    for g, _ in geoms:
+        a, b = v.get(f"proxy_ours.{g}.dv_rate"), v.get(f"proxy_optimum.{g}.dv_rate")
+        v[f"saving_pct.{g}"] = 100 * (1 - b / a) if a and b else None
+    fo, fb = v.get("full.ours.dv6_eq42"), v.get("full.optimum.dv6_eq42")
+    v["saving_pct.full"] = 100 * (1 - fb / fo) if fo and fb else None
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ok_rows = [t for t in table if t.get("objective") and float(t["objective"]) < 100]
+    ax.scatter([float(t["controller.tau_m3"]) for t in ok_rows], [float(t["objective"]) for t in ok_rows], s=18)
+    ax.scatter([tau[2]], [best["best_objective"]], marker="*", s=150, c="r", label="optimum")
+    ax.set_xscale("log")
+    ax.set_xlabel("τ_m3 [s]")
+    ax.set_ylabel("ΔV(2 d) / (ω0 − ω(2 d)) [m/s per deg/s]")
+    ax.set_title("ariane5 optimise: feasible candidates (2-day proxy)", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    FIG.mkdir(parents=True, exist_ok=True)
+    fig.savefig(FIG / "sens_ariane5_optimise.png", dpi=110)
+    plt.close(fig)
+    write_json("optimise_ariane5", args.out, argv,
+               f"Ariane-5 Delta-V optimisation of tau_m1..5 (sweep.py optimise, gated, eq 43, 2-day proxy, popsize "
+               f"{A5_OPT['popsize']}, {A5_OPT['maxiter']} generations, x0 = the case's), then ours and the optimum in "
+               "full to 6 deg/s and over 5 days at 3 geometries: ~10 min wall at 2 workers", v, t0)
+
+
+# --- CLI --------------------------------------------------------------------------------------
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ap = argparse.ArgumentParser(prog="sensitivity.py", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="study", required=True)
+    for name, default in (("ariane4", "sensitivity_ariane4"), ("ariane5", "sensitivity_ariane5"),
+                          ("optimise-ariane5", "optimise_ariane5")):
+        s = sub.add_parser(name, help=f"write docs/data/{default}.json")
+        s.add_argument("--out", default=str(DATA / f"{default}.json"), help=f"data file (default docs/data/{default}.json)")
+        s.add_argument("--workers", type=int, default=2, help="Dask workers (default 2)")
+        s.add_argument("--serial", action="store_true", help="no Dask: one run after the other")
+        s.add_argument("--runs-dir", default=str(REPO / "results" / "sensitivity" / "runs"),
+                       help="run folders (finished runs are reused)")
+        s.add_argument("--quiet", action="store_true", help="no progress bars")
+        s.add_argument("--no-nice", action="store_true", help="do not lower this process's priority")
+    args = ap.parse_args(argv)
+    if args.workers < 1:
+        print("error: --workers must be >= 1", file=sys.stderr)
+        return 2
+    if not args.no_nice:
+        try:
+            os.nice(10)
+        except OSError:
+            pass
+    cmd = ["tools/sensitivity.py", args.study, "--out", os.path.relpath(args.out, REPO)]
+    t0 = time.perf_counter()
+    try:
+        {"ariane4": study_ariane4, "ariane5": study_ariane5, "optimise-ariane5": study_optimise_ariane5}[args.study](
+            args, cmd, t0)
+    except UsageError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted (finished runs are kept)", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
