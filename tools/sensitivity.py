@@ -15,16 +15,15 @@ of the χ inaccuracy.  The derived parameters (``@omega_dir_*``, ``@formation``,
 ``@raan_deg``, ``@chaser_rate_factor``) are expanded by ``orchestrator.sweep.designs.Case`` from
 ``fmu_common.cases`` into consistent ``--set`` assignments of both bodies.
 
-ariane4: every run is a full run to |ω_t| <= 3 deg/s (~26 s of wall time each), then the
-nominal ΔV optimum of docs/sweeps.md re-run at some of the geometries.
-
-ariane5: full runs cost ~150 s, so every choice is first run over a proxy horizon (the first
-5 days: the mean decay rate of |ω_t| and the ΔV rate); three points are run in full (ours, the
-fastest proxy, and one from the middle; the fastest to 4 deg/s as well), and the proxy's
-prediction of the full time is compared with them.
+Every choice is first run over a proxy horizon (ariane4: the first 2 days, ariane5: the first 4
+days): the mean decay rate of |ω_t| and the ΔV rates.  The proxy predicts the full run as
+t = t_ours * rate_ours / rate and ΔV = ΔV rate * t; a few points are run in full to state how well
+it does (ariane4: ours, two sphere directions, the fastest and the slowest, ~26 s of CPU each;
+ariane5: ours to 6 deg/s and the fastest to 4 deg/s, ~150-250 s each).  ariane4 also re-runs the
+nominal ΔV optimum of docs/sweeps.md in full and over the proxy horizon at four geometries.
 
 optimise-ariane5: ``sweep.py optimise`` on ssp/ariane5.ssp (stability-gated, eq 43 bounds) with a
-small budget (2-day proxy horizon, popsize 4, 4 generations, x0 = the case's τ_m), then the
+small budget (1-day proxy horizon, popsize 3, 3 generations, x0 = the case's τ_m), then the
 optimum run in full at our geometry and over the proxy horizon at a few geometries of the
 sensitivity study, beside ours.
 
@@ -69,8 +68,10 @@ EQ43 = [c for _, c in constraint_exprs(SimpleNamespace(no_constraints=False, max
 CASE_FAIL = ["controller.distance_m < 3", "abs(controller.eps_r) > 0.5", "controller.pointing_angle_deg > 30"]
 DAY = 86400.0
 N_SPHERE = 10
-A5_PROXY_S = 5 * DAY
-A5_OPT = dict(stop_time=2 * DAY, popsize=4, maxiter=3)
+A5_PROXY_S = 2 * DAY
+A5_MID_S = 20 * DAY
+A4_PROXY_S = 2 * DAY
+A5_OPT = dict(stop_time=1 * DAY, popsize=3, maxiter=3)
 
 
 # --- runs -------------------------------------------------------------------------------------
@@ -300,85 +301,163 @@ def spread(vals):
 
 # --- ariane4 ----------------------------------------------------------------------------------
 
+def _full4(r):
+    r["time_days"] = r["time_to_threshold_s"] / DAY if r.get("status") == "ok" and r.get("time_to_threshold_s") else None
+    r["dv_eq42"] = r.get("delta_v_m_s") if r["time_days"] else None
+    r["dv_comb"] = r.get("delta_v_combined_m_s") if r["time_days"] else None
+
+
+def _predict(rows, ref_t, ref_rate, tkey):
+    """The proxy's prediction of the full run: t = t_ours * rate_ours / rate, ΔV = ΔV rate * t."""
+    for r in rows:
+        if r.get("decay_deg_s_day") and ref_t and ref_rate:
+            r[tkey] = ref_t * ref_rate / r["decay_deg_s_day"]
+            r["dv_pred_eq42"] = r["dv_rate"] * r[tkey]
+            r["dv_pred_comb"] = r["dvc_rate"] * r[tkey]
+
+
+def _calibration(pairs):
+    """Relative errors and Pearson correlation of (predicted, full) pairs."""
+    import numpy as np
+    pairs = [(a, b) for a, b in pairs if a and b]
+    out = {"n": len(pairs), "max_rel_err": max((abs(a / b - 1) for a, b in pairs), default=None), "pearson": None}
+    if len(pairs) >= 3:
+        out["pearson"] = float(np.corrcoef([a for a, _ in pairs], [b for _, b in pairs])[0, 1])
+    return out
+
+
 def study_ariane4(args, argv, t0):
-    items = [item("ours", "ours")]
-    items += sphere_items(N_SPHERE)
-    items += [item("formation", f, {"@formation": f}) for f in ("radial", "cross-track")]
-    items += [item("chaser_rate", f"x{k:g}", {"@chaser_rate_factor": k}) for k in (0.0, 3.0)]
-    items += [item("seed", f"seed{k}", {"controller.seed": k}) for k in (2, 3)]
+    P = A4_PROXY_S
+    items = [item("ours", "ours", stop=P)]
+    items += sphere_items(N_SPHERE, stop=P)
+    items += [item("formation", f, {"@formation": f}, stop=P) for f in ("radial", "cross-track")]
+    items += [item("chaser_rate", f"x{k:g}", {"@chaser_rate_factor": k}, stop=P) for k in (0.0, 3.0)]
+    items += [item("seed", f"seed{k}", {"controller.seed": k}, stop=P) for k in (2, 3)]
     with Runner("ssp/ariane4.ssp", args) as R:
-        rows = R.run(items, "ariane4 choices")
+        rows = R.run(items, "ariane4 proxies")
         for r in rows:
-            r["time_days"] = r["time_to_threshold_s"] / DAY if ok(r) and r.get("time_to_threshold_s") else None
-            r["dv_eq42"] = r.get("delta_v_m_s") if r["time_days"] else None
-            r["dv_comb"] = r.get("delta_v_combined_m_s") if r["time_days"] else None
-        sph = [r for r in rows if r["group"] == "omega_dir" and r["time_days"]]
-        fast = min(sph, key=lambda r: r["time_days"])
-        slow = max(sph, key=lambda r: r["time_days"])
-        opt_items = [item("optimum", "ours", tau=A4_OPTIMUM),
-                     item("optimum", "radial", {"@formation": "radial"}, tau=A4_OPTIMUM),
-                     item("optimum", "cross-track", {"@formation": "cross-track"}, tau=A4_OPTIMUM),
-                     item("optimum", fast["label"], {k: fast[k] for k in ("@omega_dir_ra_deg", "@omega_dir_dec_deg")},
-                          tau=A4_OPTIMUM)]
-        orows = R.run(opt_items, "ariane4 optimum")
-        for r in orows:
-            r["time_days"] = r["time_to_threshold_s"] / DAY if ok(r) and r.get("time_to_threshold_s") else None
-            r["dv_eq42"] = r.get("delta_v_m_s") if r["time_days"] else None
-            r["dv_comb"] = r.get("delta_v_combined_m_s") if r["time_days"] else None
-    allrows = rows + orows
-    write_rows(allrows, REPO / "results" / "sensitivity" / "ariane4" / "runs.csv")
+            _proxy(r)
+        sph = [r for r in rows if r["group"] == "omega_dir" and r.get("decay_deg_s_day")]
+        fast = max(sph, key=lambda r: r["decay_deg_s_day"])
+        slow = min(sph, key=lambda r: r["decay_deg_s_day"])
+        picks = [rows[0]] + [r for r in sph if r["label"] in ("dir00", "dir01")]
+        picks += [r for r in (fast,) if r not in picks]
+        full_items = [] if args.skip_full else [item("full", f"{r['group']}.{r['label']}", _geom(r)) for r in picks]
+        opt_items = [item("optimum", "ours", tau=A4_OPTIMUM, stop=P),
+                     item("optimum", "radial", {"@formation": "radial"}, tau=A4_OPTIMUM, stop=P),
+                     item("optimum", "cross-track", {"@formation": "cross-track"}, tau=A4_OPTIMUM, stop=P),
+                     item("optimum", fast["label"], _geom(fast), tau=A4_OPTIMUM, stop=P)]
+        frows = R.run(full_items + opt_items, "ariane4 full runs, optimum")
+    orows = [r for r in frows if r["group"] == "optimum"]
+    frows = [r for r in frows if r["group"] != "optimum"]
+    for r in frows:
+        _full4(r)
+    for r in orows:
+        _proxy(r)
+    src = {f"{r['group']}.{r['label']}": r for r in rows}
+    ref = frows[0]["time_days"] if frows else None
+    _predict(rows + orows, ref, rows[0].get("decay_deg_s_day"), "t_pred_days")
+    for r in frows:
+        if r["group"] == "full":
+            s = src[r["label"]]
+            r["t_pred_days"], r["dv_pred_eq42"] = s.get("t_pred_days"), s.get("dv_pred_eq42")
+    write_rows(rows + frows + orows, REPO / "results" / "sensitivity" / "ariane4" / "runs.csv")
     FIG.mkdir(parents=True, exist_ok=True)
-    base = rows[0]
-    sphere_map(rows, "time_days", "time to 3 deg/s [days]", "ariane4: time to |ω_t| ≤ 3 deg/s over the ECI direction "
-               "of ω0 (|ω0| = 10.05 deg/s, body rates as printed)", FIG / "sens_ariane4_sphere_time.png",
-               marks=[(45.0, 35.26, "ours (1,1,1)", "o"), (0.0, 90.0, "orbit normal", "^")])
-    sphere_map(rows, "dv_eq42", "ΔV eq 42 [m/s]", "ariane4: ΔV (eq 42 as printed) to 3 deg/s over the ECI direction of ω0",
-               FIG / "sens_ariane4_sphere_dv.png", marks=[(45.0, 35.26, "ours (1,1,1)", "o"), (0.0, 90.0, "orbit normal", "^")])
-    bars(allrows, ["time_days", "dv_eq42", "dv_comb"], ["time to 3 deg/s [d]", "ΔV eq 42 [m/s]", "ΔV |F1+F2| [m/s]"],
-         "ariane4: every choice (full runs to 3 deg/s); optimum = the nominal ΔV optimum of docs/sweeps.md",
-         FIG / "sens_ariane4_choices.png", paper={"dv_eq42": PAPER["ariane4_dv"], "dv_comb": PAPER["ariane4_dv"]})
-    scatter_vs([r for r in rows if r["group"] in ("omega_dir", "ours")], "L_W", "time_days",
-               "|cos| of the initial angular momentum with the orbit normal", "time to 3 deg/s [days]",
-               "ariane4: time against the orbit-normal share of L0", FIG / "sens_ariane4_time_vs_LW.png",
-               base_y=base["time_days"])
-    v = {}
-    for r in allrows:
+    marks = [(45.0, 35.26, "ours (1,1,1)", "o"), (0.0, 90.0, "orbit normal", "^")]
+    sphere_map(rows, "t_pred_days", "predicted days to 3 deg/s",
+               f"ariane4: days to |ω_t| ≤ 3 deg/s predicted from the first {P / DAY:g} days, over the ECI direction "
+               "of ω0 (body rates as printed)", FIG / "sens_ariane4_sphere_time.png", marks=marks)
+    sphere_map(rows, "dv_pred_eq42", "predicted ΔV eq 42 to 3 deg/s [m/s]",
+               "ariane4: ΔV (eq 42 as printed) to 3 deg/s predicted from the proxy, over the ECI direction of ω0",
+               FIG / "sens_ariane4_sphere_dv.png", marks=marks)
+    bars(rows + orows, ["decay_deg_s_day", "dv_rate", "t_pred_days", "dv_pred_eq42"],
+         ["decay [deg/s/day]", "ΔV eq 42 rate [m/s/day]", "predicted days to 3 deg/s", "predicted ΔV eq 42 [m/s]"],
+         f"ariane4: every choice over the {P / DAY:g}-day proxy horizon; optimum = the nominal optimum of docs/sweeps.md",
+         FIG / "sens_ariane4_choices.png", paper={"dv_pred_eq42": PAPER["ariane4_dv"]})
+    scatter_vs([r for r in rows if r.get("decay_deg_s_day")], "L_W", "decay_deg_s_day",
+               "|cos| of the initial angular momentum with the orbit normal", f"decay over {P / DAY:g} days [deg/s per day]",
+               "ariane4: decay rate against the orbit-normal share of L0 (all choices)", FIG / "sens_ariane4_decay_vs_LW.png",
+               base_y=rows[0]["decay_deg_s_day"])
+    calib_plot([(r["t_pred_days"], r["time_days"], r["label"]) for r in frows if r["group"] == "full"],
+               [(r["dv_pred_eq42"], r["dv_eq42"], r["label"]) for r in frows if r["group"] == "full"],
+               "ariane4", "3 deg/s", FIG / "sens_ariane4_calibration.png")
+    v = {"proxy_days": P / DAY}
+    for r in rows + orows:
         p = f"{r['group']}.{r['label']}"
-        for k in ("time_days", "dv_eq42", "dv_comb"):
-            v[f"{p}.{k}"] = r[k]
+        for k in ("decay_deg_s_day", "dv_rate", "dvc_rate", "t_pred_days", "dv_pred_eq42", "dv_pred_comb", "L_W"):
+            v[f"{p}.{k}"] = r.get(k)
         v[f"{p}.status"] = r.get("status")
         v[f"{p}.constraints_ok"] = r.get("constraints_ok")
-    for r in rows:
         if r["group"] == "omega_dir":
-            p = f"omega_dir.{r['label']}"
             v[p + ".ra_deg"], v[p + ".dec_deg"] = r["@omega_dir_ra_deg"], r["@omega_dir_dec_deg"]
-            v[p + ".L_W"] = r["L_W"]
-    for k in ("time_days", "dv_eq42", "dv_comb"):
-        lo, hi, _ = spread([r[k] for r in sph])
-        v[f"sphere.{k}.min"], v[f"sphere.{k}.max"] = lo, hi
-        v[f"sphere.{k}.reached"] = len(sph)
-        allk = [r[k] for r in rows if r[k] is not None]
-        v[f"all.{k}.min"], v[f"all.{k}.max"] = min(allk), max(allk)
-    v["sphere.n"] = N_SPHERE
-    v["sphere.fastest"], v["sphere.slowest"] = fast["label"], slow["label"]
+    for r in frows:
+        p = f"{r['group']}.{r['label']}"
+        for k in ("time_days", "dv_eq42", "dv_comb", "t_pred_days", "dv_pred_eq42", "max_abs_eps_r", "max_pointing_deg"):
+            v[f"{p}.{k}"] = r.get(k)
+        v[f"{p}.status"] = r.get("status")
+    for g in ("ours", "radial", "cross-track", fast["label"]):
+        a = (rows[0] if g == "ours" else next((r for r in rows if r["label"] == g), {})).get("dv_rate")
+        b = next((r for r in orows if r["label"] == g), {}).get("dv_rate")
+        v[f"optimum.saving_pct.{g}"] = 100 * (1 - b / a) if a and b else None
+    fulls = [r for r in frows if r["group"] == "full"]
+    for k, c in (("t", _calibration([(r["t_pred_days"], r["time_days"]) for r in fulls])),
+                 ("dv", _calibration([(r["dv_pred_eq42"], r["dv_eq42"]) for r in fulls]))):
+        for kk, vv in c.items():
+            v[f"calibration.{k}.{kk}"] = vv
+    for grp in ("omega_dir", "formation", "chaser_rate", "seed"):
+        g = [r for r in rows if r["group"] == grp and r.get("decay_deg_s_day")]
+        for k in ("decay_deg_s_day", "dv_rate", "t_pred_days", "dv_pred_eq42", "dv_pred_comb"):
+            lo, hi, _ = spread([r.get(k) for r in g])
+            v[f"{grp}.{k}.min"], v[f"{grp}.{k}.max"] = lo, hi
+    full_dv = [r["dv_eq42"] for r in fulls if r.get("dv_eq42")]
+    v["full.dv_eq42.min"], v["full.dv_eq42.max"] = min(full_dv, default=None), max(full_dv, default=None)
+    full_t = [r["time_days"] for r in fulls if r.get("time_days")]
+    v["full.time_days.min"], v["full.time_days.max"] = min(full_t, default=None), max(full_t, default=None)
+    v["full_runs"] = not args.skip_full
+    v["sphere.n"], v["sphere.fastest"], v["sphere.slowest"] = N_SPHERE, fast["label"], slow["label"]
     v["paper.dv_m_s"] = PAPER["ariane4_dv"]
-    near = [f"{r['group']}.{r['label']}" for r in allrows if r["dv_eq42"] and abs(r["dv_eq42"] / PAPER["ariane4_dv"] - 1) <= 0.05]
-    nearc = [f"{r['group']}.{r['label']}" for r in allrows if r["dv_comb"] and abs(r["dv_comb"] / PAPER["ariane4_dv"] - 1) <= 0.05]
+    cands = [(f"{r['group']}.{r['label']}", r.get("dv_eq42"), r.get("dv_comb")) for r in frows] + \
+            [(f"{r['group']}.{r['label']}", r.get("dv_pred_eq42"), r.get("dv_pred_comb")) for r in rows + orows]
+    near = [n for n, a, _ in cands if a and abs(a / PAPER["ariane4_dv"] - 1) <= 0.05]
+    nearc = [n for n, _, b in cands if b and abs(b / PAPER["ariane4_dv"] - 1) <= 0.05]
     v["paper_within_5pct.eq42"] = ",".join(near) or "none"
     v["paper_within_5pct.comb"] = ",".join(nearc) or "none"
-    v["paper_within_5pct.eq42_n"], v["paper_within_5pct.comb_n"] = len(near), len(nearc)
-    v["runs"] = len(allrows)
+    v["runs"] = len(rows) + len(frows) + len(orows)
     write_json("sensitivity_ariane4", args.out, argv,
-               "Ariane-4 sensitivity to the unstated choices (omega direction over a 10-point Fibonacci sphere, "
-               "formation, chaser rate, chi seed) and the docs/sweeps.md nominal optimum at four geometries: 23 full "
-               "runs to 3 deg/s, ~6 min wall at 2 workers", v, t0)
+               f"Ariane-4 sensitivity to the unstated choices (omega direction over a {N_SPHERE}-point Fibonacci "
+               f"sphere, formation, chaser rate, chi seed) over a {P / DAY:g}-day proxy horizon, {len(fulls)} full runs "
+               "to 3 deg/s that calibrate it, and the docs/sweeps.md nominal optimum over the proxy horizon at four geometries; "
+               "wall time in wall_s (2 workers on the shared 2-core machine)", v, t0)
+
+
+def calib_plot(tpairs, dvpairs, case, level, path):
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    for a, pairs, lab in ((ax[0], tpairs, f"days to {level}"), (ax[1], dvpairs, "ΔV eq 42 [m/s]")):
+        pts = [(x, y, n) for x, y, n in pairs if x and y]
+        if pts:
+            a.scatter([x for x, _, _ in pts], [y for _, y, _ in pts])
+            for x, y, n in pts:
+                a.annotate(n, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+            lo = min(min(x, y) for x, y, _ in pts) * 0.95
+            hi = max(max(x, y) for x, y, _ in pts) * 1.05
+            a.plot([lo, hi], [lo, hi], "k--", lw=0.8, label="prediction = full run")
+            a.legend(fontsize=7)
+        a.set_xlabel(f"predicted from the proxy: {lab}")
+        a.set_ylabel(f"full run: {lab}")
+        a.grid(alpha=0.3)
+    ax[0].set_title(f"{case}: the proxy against full runs", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 # --- ariane5 ----------------------------------------------------------------------------------
 
 def _proxy(r):
-    """Mean decay rate [deg/s per day] and ΔV rates [m/s per day] over the proxy horizon."""
-    if not ok(r) or not r.get("sim_time_s"):
+    """Mean decay rate [deg/s per day] and ΔV rates [m/s per day] over the proxy horizon (a run that
+    broke an eq 43 bound still counts: the bounds are watched, not enforced; ``constraints_ok``)."""
+    if r.get("status") != "ok" or not r.get("sim_time_s"):
         return
     T = r["sim_time_s"] / DAY
     r["decay_deg_s_day"] = (r["omega0_deg_s"] - r["omega_final_deg_s"]) / T
@@ -386,9 +465,12 @@ def _proxy(r):
     r["dvc_rate"] = r["delta_v_combined_m_s"] / T
 
 
+FULL5 = dict(keep_csv=True, interval=3600.0, stop=2e7)
+
+
 def study_ariane5(args, argv, t0):
-    import numpy as np
     P = A5_PROXY_S
+    days = f"{P / DAY:g}"
     items = [item("ours", "ours", stop=P)]
     items += sphere_items(N_SPHERE, stop=P)
     items += [item("argp", f"argp{a:g}", {"@argp_deg": float(a)}, stop=P) for a in (45, 90, 135, 180, 270)]
@@ -402,81 +484,48 @@ def study_ariane5(args, argv, t0):
             _proxy(r)
         good = [r for r in rows if r.get("decay_deg_s_day")]
         fast = max(good, key=lambda r: r["decay_deg_s_day"])
-        ranked = sorted(good, key=lambda r: r["decay_deg_s_day"])
-        mid = ranked[len(ranked) // 2]
-        if mid is rows[0] or mid is fast:
-            mid = ranked[len(ranked) // 2 - 1]
-        full_items = [item("full", "ours", {}, keep_csv=True, interval=3600.0, stop=2e7,
-                           until=["target.omega_norm_deg_s <= 6"]),
-                      item("full", fast["group"] + "." + fast["label"], _geom(fast), keep_csv=True, interval=3600.0,
-                           stop=2.6e7, until=["target.omega_norm_deg_s <= 4"]),
-                      item("full", mid["group"] + "." + mid["label"], _geom(mid), keep_csv=True, interval=3600.0,
-                           stop=2e7, until=["target.omega_norm_deg_s <= 6"])]
-        frows = R.run(full_items, "ariane5 full runs")
+        mid_items = [item("mid", "ours.ours", {}, **dict(FULL5, stop=A5_MID_S)),
+                     item("mid", f"{fast['group']}.{fast['label']}", _geom(fast), **dict(FULL5, stop=A5_MID_S))]
+        full_items = [item("full", "ours.ours", {}, until=["target.omega_norm_deg_s <= 6"], **FULL5),
+                      item("full", f"{fast['group']}.{fast['label']}", _geom(fast),
+                           until=["target.omega_norm_deg_s <= 4"], **dict(FULL5, stop=2.6e7))]
+        mrows = R.run(mid_items, f"ariane5 {A5_MID_S / DAY:g}-day runs")
+        frows = [] if args.skip_full else R.run(full_items, "ariane5 full runs")
+    for r in mrows:
+        _proxy(r)
+        r["curve"] = curve(r)
     for r in frows:
         c = curve(r)
         r["curve"] = c
         for lev in (6, 4):
             x = crossing(c, lev) if c is not None else None
             r[f"t{lev}_days"], r[f"dv{lev}_eq42"], r[f"dv{lev}_comb"] = (x[0] / DAY, x[1], x[2]) if x else (None,) * 3
-    write_rows(rows + [{k: v for k, v in r.items() if k != "curve"} for r in frows],
-               REPO / "results" / "sensitivity" / "ariane5" / "runs.csv")
-    # the proxy's prediction of the full time: t_full ~ t_ours * rate_ours / rate
-    base = rows[0]
-    src = {"ours": base, fast["group"] + "." + fast["label"]: fast, mid["group"] + "." + mid["label"]: mid}
-    for r in rows:
-        if r.get("decay_deg_s_day") and frows[0]["t6_days"]:
-            r["t6_pred_days"] = frows[0]["t6_days"] * base["decay_deg_s_day"] / r["decay_deg_s_day"]
-            r["dv6_pred_eq42"] = r["dv_rate"] * r["t6_pred_days"]
-            r["dv6_pred_comb"] = r["dvc_rate"] * r["t6_pred_days"]
-    pred = [(src[r["label"]].get("t6_pred_days"), r["t6_days"]) for r in frows]
-    # figures
-    FIG.mkdir(parents=True, exist_ok=True)
-    marks = [(0.0, 0.0, "apse line (P)", "s"), (270.0, 84.0, "orbit normal", "^")]
-    sphere_map(rows, "decay_deg_s_day", "mean decay of |ω_t| over 5 days [deg/s per day]",
-               "ariane5: decay over the first 5 days against the ECI direction of ω0 (body rates (6, 4, 7) deg/s)",
-               FIG / "sens_ariane5_sphere_decay.png", marks=marks + [(33.69, 44.13, "ours (6,4,7)", "o")])
-    scatter_vs([r for r in rows if r.get("decay_deg_s_day")], "L_W", "decay_deg_s_day",
-               "|cos| of the initial angular momentum with the orbit normal W", "decay over 5 days [deg/s per day]",
-               "ariane5: decay rate against the orbit-normal share of L0 (all choices)", FIG / "sens_ariane5_decay_vs_LW.png",
-               base_y=base["decay_deg_s_day"])
-    scatter_vs([r for r in rows if r.get("decay_deg_s_day")], "L_P", "decay_deg_s_day",
-               "|cos| of the initial angular momentum with the apse line P", "decay over 5 days [deg/s per day]",
-               "ariane5: decay rate against the apse-line share of L0 (all choices)", FIG / "sens_ariane5_decay_vs_LP.png",
-               base_y=base["decay_deg_s_day"])
-    bars(rows, ["decay_deg_s_day", "dv_rate", "t6_pred_days"],
-         ["decay [deg/s/day]", "ΔV eq 42 rate [m/s/day]", "predicted days to 6 deg/s"],
-         "ariane5: every choice over the 5-day proxy horizon", FIG / "sens_ariane5_choices.png")
-    plt = _plt()
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    src = {f"{r['group']}.{r['label']}": r for r in rows}
+    _predict(rows, frows[0]["t6_days"] if frows else None, rows[0].get("decay_deg_s_day"), "t6_pred_days")
     for r in frows:
-        c = r["curve"]
-        if c is None:
-            continue
-        ax[0].plot(c["time"] / DAY, c["target.omega_norm_deg_s"], label=r["label"])
-        ax[1].plot(c["time"] / DAY, c["controller.dv_sum_m_s"], label=r["label"] + " (eq 42)")
-    ax[0].axhline(6, color="k", lw=0.7, ls=":")
-    ax[0].axhline(4, color="k", lw=0.7, ls=":")
-    ax[0].scatter([4 * 30.44], [4], marker="*", s=150, c="r", zorder=5, label="paper: ~4 months to 4 deg/s")
-    ax[1].axhline(PAPER["ariane5_dv"], color="r", ls="--", lw=1, label="paper: 17.6 m/s to 6 deg/s")
-    ax[0].set_xlabel("time [days]")
-    ax[1].set_xlabel("time [days]")
-    ax[0].set_ylabel("|ω_t| [deg/s]")
-    ax[1].set_ylabel("ΔV [m/s]")
-    for a in ax:
-        a.grid(alpha=0.3)
-        a.legend(fontsize=7)
-    ax[0].set_title("ariane5 full runs: |ω_t| (recorded every hour)", fontsize=9)
-    ax[1].set_title("cumulative ΔV (eq 42 as printed)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(FIG / "sens_ariane5_full.png", dpi=110)
-    plt.close(fig)
-    # values
+        r["t6_pred_days"], r["dv_pred_eq42"] = src[r["label"]].get("t6_pred_days"), src[r["label"]].get("dv_pred_eq42")
+    write_rows(rows + [{k: v for k, v in r.items() if k != "curve"} for r in mrows + frows],
+               REPO / "results" / "sensitivity" / "ariane5" / "runs.csv")
+    FIG.mkdir(parents=True, exist_ok=True)
+    marks = [(0.0, 0.0, "apse line (P)", "s"), (270.0, 84.0, "orbit normal", "^"), (33.69, 44.13, "ours (6,4,7)", "o")]
+    sphere_map(rows, "decay_deg_s_day", f"mean decay of |ω_t| over {days} days [deg/s per day]",
+               f"ariane5: decay over the first {days} days against the ECI direction of ω0 (body rates (6, 4, 7) deg/s)",
+               FIG / "sens_ariane5_sphere_decay.png", marks=marks)
+    for key, name in (("L_W", "orbit normal W"), ("L_P", "apse line P")):
+        scatter_vs([r for r in rows if r.get("decay_deg_s_day")], key, "decay_deg_s_day",
+                   f"|cos| of the initial angular momentum with the {name}", f"decay over {days} days [deg/s per day]",
+                   f"ariane5: decay rate against the share of L0 along the {name} (all choices)",
+                   FIG / f"sens_ariane5_decay_vs_{key}.png", base_y=rows[0]["decay_deg_s_day"])
+    bars(rows, ["decay_deg_s_day", "dv_rate", "t6_pred_days", "dv_pred_eq42"],
+         ["decay [deg/s/day]", "ΔV eq 42 rate [m/s/day]", "predicted days to 6 deg/s", "predicted ΔV eq 42 [m/s]"],
+         f"ariane5: every choice over the {days}-day proxy horizon", FIG / "sens_ariane5_choices.png",
+         paper={"dv_pred_eq42": PAPER["ariane5_dv"]})
+    full_plot(mrows + frows, FIG / "sens_ariane5_full.png")
     v = {"proxy_days": P / DAY}
     for r in rows:
         p = f"{r['group']}.{r['label']}"
-        for k in ("decay_deg_s_day", "dv_rate", "dvc_rate", "t6_pred_days", "dv6_pred_eq42", "dv6_pred_comb",
-                  "L_P", "L_W"):
+        for k in ("decay_deg_s_day", "dv_rate", "dvc_rate", "t6_pred_days", "dv_pred_eq42", "dv_pred_comb",
+                  "L_P", "L_W", "L_los"):
             v[f"{p}.{k}"] = r.get(k)
         v[f"{p}.status"] = r.get("status")
         v[f"{p}.constraints_ok"] = r.get("constraints_ok")
@@ -484,34 +533,77 @@ def study_ariane5(args, argv, t0):
             v[p + ".ra_deg"], v[p + ".dec_deg"] = r["@omega_dir_ra_deg"], r["@omega_dir_dec_deg"]
     for r in frows:
         p = f"full.{r['label']}"
-        for k in ("t6_days", "dv6_eq42", "dv6_comb", "t4_days", "dv4_eq42", "dv4_comb"):
+        for k in ("t6_days", "dv6_eq42", "dv6_comb", "t4_days", "dv4_eq42", "dv4_comb", "t6_pred_days",
+                  "dv_pred_eq42", "max_abs_eps_r", "max_pointing_deg"):
             v[f"{p}.{k}"] = r.get(k)
         v[f"{p}.status"] = r.get("status")
-        v[f"{p}.t6_pred_days"] = src[r["label"]].get("t6_pred_days")
-    v["full.fastest"], v["full.middle"] = fast["group"] + "." + fast["label"], mid["group"] + "." + mid["label"]
-    errs = [abs(a / b - 1) for a, b in pred if a and b]
-    v["proxy.max_rel_err_t6"] = max(errs) if errs else None
-    if len([1 for a, b in pred if a and b]) >= 3:
-        a = np.array([x for x, y in pred if x and y])
-        b = np.array([y for x, y in pred if x and y])
-        v["proxy.pearson_t6"] = float(np.corrcoef(a, b)[0, 1])
+    v["full.fastest"] = f"{fast['group']}.{fast['label']}"
+    v["full_runs"] = not args.skip_full
+    v["mid_days"] = A5_MID_S / DAY
+    for r in mrows:
+        p = f"mid.{r['label']}"
+        for k in ("decay_deg_s_day", "dv_rate", "dvc_rate", "omega_final_deg_s", "delta_v_m_s", "delta_v_combined_m_s"):
+            v[f"{p}.{k}"] = r.get(k)
+        v[f"{p}.status"] = r.get("status")
+    if len(mrows) == 2 and all(r.get("decay_deg_s_day") for r in mrows):
+        v["mid.decay_ratio"] = mrows[1]["decay_deg_s_day"] / mrows[0]["decay_deg_s_day"]
+        v["proxy.decay_ratio"] = fast["decay_deg_s_day"] / rows[0]["decay_deg_s_day"]
+        v["mid.dv_rate_ratio"] = mrows[1]["dv_rate"] / mrows[0]["dv_rate"]
+        v["proxy.dv_rate_ratio"] = fast["dv_rate"] / rows[0]["dv_rate"]
+    c = _calibration([(r["t6_pred_days"], r["t6_days"]) for r in frows])
+    for kk, vv in c.items():
+        v[f"calibration.t6.{kk}"] = vv
+    c = _calibration([(r["dv_pred_eq42"], r["dv6_eq42"]) for r in frows])
+    for kk, vv in c.items():
+        v[f"calibration.dv6.{kk}"] = vv
     for grp in ("omega_dir", "argp", "raan", "formation", "chaser_rate", "seed"):
         g = [r for r in rows if r["group"] == grp and r.get("decay_deg_s_day")]
-        for k in ("decay_deg_s_day", "dv_rate", "t6_pred_days", "dv6_pred_eq42"):
+        for k in ("decay_deg_s_day", "dv_rate", "t6_pred_days", "dv_pred_eq42", "dv_pred_comb"):
             lo, hi, _ = spread([r.get(k) for r in g])
             v[f"{grp}.{k}.min"], v[f"{grp}.{k}.max"] = lo, hi
     allp = [r for r in rows if r.get("t6_pred_days")]
-    for k in ("t6_pred_days", "dv6_pred_eq42", "dv6_pred_comb"):
-        v[f"all.{k}.min"] = min(r[k] for r in allp)
-        v[f"all.{k}.max"] = max(r[k] for r in allp)
+    for k in ("t6_pred_days", "dv_pred_eq42", "dv_pred_comb"):
+        v[f"all.{k}.min"] = min((r[k] for r in allp), default=None)
+        v[f"all.{k}.max"] = max((r[k] for r in allp), default=None)
+    for k in ("decay_deg_s_day", "dv_rate"):
+        v[f"all.{k}.min"] = min(r[k] for r in good)
+        v[f"all.{k}.max"] = max(r[k] for r in good)
     v["paper.dv_m_s"], v["paper.months_to_4"] = PAPER["ariane5_dv"], PAPER["ariane5_months_to_4"]
     v["paper.days_to_4"] = PAPER["ariane5_months_to_4"] * 30.44
-    v["runs"] = len(rows) + len(frows)
+    v["runs"] = len(rows) + len(mrows) + len(frows)
     write_json("sensitivity_ariane5", args.out, argv,
-               "Ariane-5 sensitivity to the unstated choices (omega direction over a 10-point Fibonacci sphere, "
-               "argument of perigee, RAAN, formation, chaser rate, chi seed) over a 5-day proxy horizon (24 runs), "
-               "and 3 full runs (ours, the fastest, a middle one; the fastest to 4 deg/s) that calibrate the proxy: "
-               "~12 min wall at 2 workers", v, t0)
+               f"Ariane-5 sensitivity to the unstated choices (omega direction over a {N_SPHERE}-point Fibonacci sphere, "
+               f"argument of perigee, RAAN, formation, chaser rate, chi seed) over a {days}-day proxy horizon "
+               f"({len(rows)} runs), ours and the fastest over {A5_MID_S / DAY:g} days and (unless --skip-full) in full "
+               "(ours to 6 deg/s, the fastest to 4 deg/s); wall time in "
+               "wall_s (2 workers on the shared 2-core machine)", v, t0)
+
+
+def full_plot(frows, path):
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    for r in frows:
+        c = r.get("curve")
+        if c is None:
+            continue
+        ax[0].plot(c["time"] / DAY, c["target.omega_norm_deg_s"], label=r["label"])
+        ax[1].plot(c["time"] / DAY, c["controller.dv_sum_m_s"], label=r["label"] + " (eq 42)")
+        ax[1].plot(c["time"] / DAY, c["controller.dv_combined_m_s"], ls="--", label=r["label"] + " (|F1+F2|)")
+    ax[0].axhline(6, color="k", lw=0.7, ls=":")
+    ax[0].axhline(4, color="k", lw=0.7, ls=":")
+    ax[0].scatter([4 * 30.44], [4], marker="*", s=150, c="r", zorder=5, label="paper: ~4 months to 4 deg/s")
+    ax[1].axhline(PAPER["ariane5_dv"], color="r", ls="--", lw=1, label="paper: 17.6 m/s to 6 deg/s")
+    for a in ax:
+        a.set_xlabel("time [days]")
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7)
+    ax[0].set_ylabel("|ω_t| [deg/s]")
+    ax[1].set_ylabel("ΔV [m/s]")
+    ax[0].set_title("ariane5 full runs: |ω_t| (recorded every hour)", fontsize=9)
+    ax[1].set_title("cumulative ΔV", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def _geom(r):
@@ -540,16 +632,21 @@ def study_optimise_ariane5(args, argv, t0):
         table = list(csv.DictReader(f))
     P = A5_PROXY_S
     geoms = [("ours", {}), ("radial", {"@formation": "radial"}), ("argp90", {"@argp_deg": 90.0})]
-    items = [item("full", "ours", {}, stop=2e7, interval=3600.0, keep_csv=True, until=["target.omega_norm_deg_s <= 6"]),
-             item("full", "optimum", {}, tau=tau, stop=2e7, interval=3600.0, keep_csv=True,
-                  until=["target.omega_norm_deg_s <= 6"])]
+    items = []
     for g, p in geoms:
         items.append(item("proxy_ours", g, p, stop=P))
         items.append(item("proxy_optimum", g, p, tau=tau, stop=P))
+    items += [item("mid", "ours", {}, **dict(FULL5, stop=A5_MID_S)),
+              item("mid", "optimum", {}, tau=tau, **dict(FULL5, stop=A5_MID_S))]
+    if not args.skip_full:
+        items += [item("full", "ours", {}, until=["target.omega_norm_deg_s <= 6"], **FULL5),
+                  item("full", "optimum", {}, tau=tau, until=["target.omega_norm_deg_s <= 6"], **FULL5)]
     with Runner("ssp/ariane5.ssp", args) as R:
         rows = R.run(items, "ariane5 optimum")
     for r in rows:
-        if r["group"] == "full":
+        if r["group"] == "mid":
+            _proxy(r)
+        elif r["group"] == "full":
             c = curve(r)
             x = crossing(c, 6) if c is not None else None
             r["t6_days"], r["dv6_eq42"], r["dv6_comb"] = (x[0] / DAY, x[1], x[2]) if x else (None,) * 3
@@ -572,13 +669,16 @@ def study_optimise_ariane5(args, argv, t0):
         v[f"{p}.status"] = r.get("status")
         v[f"{p}.constraints_ok"] = r.get("constraints_ok")
         for k in ("max_abs_eps_r", "max_pointing_deg"):
-            if r["group"] == "full" and r.get(k) is not None:
+            if r["group"] in ("full", "mid") and r.get(k) is not None:
                 v[f"{p}.{k}"] = r[k]
     for g, _ in geoms:
         a, b = v.get(f"proxy_ours.{g}.dv_rate"), v.get(f"proxy_optimum.{g}.dv_rate")
         v[f"saving_pct.{g}"] = 100 * (1 - b / a) if a and b else None
     fo, fb = v.get("full.ours.dv6_eq42"), v.get("full.optimum.dv6_eq42")
     v["saving_pct.full"] = 100 * (1 - fb / fo) if fo and fb else None
+    mo, mb = v.get("mid.ours.dv_rate"), v.get("mid.optimum.dv_rate")
+    v["saving_pct.mid"] = 100 * (1 - mb / mo) if mo and mb else None
+    v["full_runs"] = not args.skip_full
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4))
     ok_rows = [t for t in table if t.get("objective") and float(t["objective"]) < 100]
@@ -586,8 +686,8 @@ def study_optimise_ariane5(args, argv, t0):
     ax.scatter([tau[2]], [best["best_objective"]], marker="*", s=150, c="r", label="optimum")
     ax.set_xscale("log")
     ax.set_xlabel("τ_m3 [s]")
-    ax.set_ylabel("ΔV(2 d) / (ω0 − ω(2 d)) [m/s per deg/s]")
-    ax.set_title("ariane5 optimise: feasible candidates (2-day proxy)", fontsize=9)
+    ax.set_ylabel("ΔV(T) / (ω0 − ω(T)) [m/s per deg/s]")
+    ax.set_title(f"ariane5 optimise: feasible candidates ({A5_OPT['stop_time'] / DAY:g}-day proxy)", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -595,9 +695,10 @@ def study_optimise_ariane5(args, argv, t0):
     fig.savefig(FIG / "sens_ariane5_optimise.png", dpi=110)
     plt.close(fig)
     write_json("optimise_ariane5", args.out, argv,
-               f"Ariane-5 Delta-V optimisation of tau_m1..5 (sweep.py optimise, gated, eq 43, 2-day proxy, popsize "
-               f"{A5_OPT['popsize']}, {A5_OPT['maxiter']} generations, x0 = the case's), then ours and the optimum in "
-               "full to 6 deg/s and over 5 days at 3 geometries: ~10 min wall at 2 workers", v, t0)
+               f"Ariane-5 Delta-V optimisation of tau_m1..5 (sweep.py optimise, gated, eq 43, "
+               f"{A5_OPT['stop_time'] / DAY:g}-day proxy, popsize {A5_OPT['popsize']}, {A5_OPT['maxiter']} generations, "
+               f"x0 = the case's), then ours and the optimum in full to 6 deg/s and over {A5_PROXY_S / DAY:g} days at "
+               "3 geometries; wall time in wall_s (2 workers on the shared 2-core machine)", v, t0)
 
 
 # --- CLI --------------------------------------------------------------------------------------
@@ -616,6 +717,8 @@ def main(argv=None) -> int:
                        help="run folders (finished runs are reused)")
         s.add_argument("--quiet", action="store_true", help="no progress bars")
         s.add_argument("--no-nice", action="store_true", help="do not lower this process's priority")
+        s.add_argument("--skip-full", action="store_true",
+                       help="leave out the full runs to the threshold (their values are then null)")
     args = ap.parse_args(argv)
     if args.workers < 1:
         print("error: --workers must be >= 1", file=sys.stderr)
@@ -626,6 +729,8 @@ def main(argv=None) -> int:
         except OSError:
             pass
     cmd = ["tools/sensitivity.py", args.study, "--out", os.path.relpath(args.out, REPO)]
+    if args.skip_full:
+        cmd.append("--skip-full")
     t0 = time.perf_counter()
     try:
         {"ariane4": study_ariane4, "ariane5": study_ariane5, "optimise-ariane5": study_optimise_ariane5}[args.study](
