@@ -85,6 +85,7 @@ class Runner:
         self.runs_dir = Path(args.runs_dir)
         self.quiet = args.quiet
         self.executor = SerialExecutor() if args.serial else DaskExecutor(None, args.workers)
+        self.runs_wall_s = 0.0                  #: sum of the runs' own wall times (finished ones too)
 
     def __enter__(self):
         self.ex = self.executor.__enter__()
@@ -113,6 +114,7 @@ class Runner:
         out = []
         for it, s, r in zip(items, specs, rows):
             r = dict(r)
+            self.runs_wall_s += float(r.get("wall_time_s") or 0.0)
             r.update(group=it["group"], label=it["label"], run_dir=str(self.runs_dir / s.key))
             r.update({k: v for k, v in it["point"].items()})
             r.update(self.geometry(s.sets))
@@ -199,6 +201,8 @@ def commit() -> str:
 
 
 def write_json(study, out, argv, description, values, t0):
+    description += ("; runs_wall_s_sum = the runs' own wall times summed (finished runs are reused, so wall_s "
+                    "of a re-run is shorter)")
     clean = {}
     for k, v in values.items():
         if isinstance(v, float) and not math.isfinite(v):
@@ -423,6 +427,7 @@ def study_ariane4(args, argv, t0):
     v["paper_within_5pct.eq42"] = ",".join(near) or "none"
     v["paper_within_5pct.comb"] = ",".join(nearc) or "none"
     v["runs"] = len(rows) + len(frows) + len(orows)
+    v["runs_wall_s_sum"] = round(R.runs_wall_s, 1)
     write_json("sensitivity_ariane4", args.out, argv,
                f"Ariane-4 sensitivity to the unstated choices (omega direction over a {N_SPHERE}-point Fibonacci "
                f"sphere, formation, chaser rate, chi seed) over a {P / DAY:g}-day proxy horizon, {len(fulls)} full runs "
@@ -571,6 +576,7 @@ def study_ariane5(args, argv, t0):
     v["paper.dv_m_s"], v["paper.months_to_4"] = PAPER["ariane5_dv"], PAPER["ariane5_months_to_4"]
     v["paper.days_to_4"] = PAPER["ariane5_months_to_4"] * 30.44
     v["runs"] = len(rows) + len(mrows) + len(frows)
+    v["runs_wall_s_sum"] = round(R.runs_wall_s, 1)
     write_json("sensitivity_ariane5", args.out, argv,
                f"Ariane-5 sensitivity to the unstated choices (omega direction over a {N_SPHERE}-point Fibonacci sphere, "
                f"argument of perigee, RAAN, formation, chaser rate, chi seed) over a {days}-day proxy horizon "
@@ -586,9 +592,11 @@ def full_plot(frows, path):
         c = r.get("curve")
         if c is None:
             continue
-        ax[0].plot(c["time"] / DAY, c["target.omega_norm_deg_s"], label=r["label"])
-        ax[1].plot(c["time"] / DAY, c["controller.dv_sum_m_s"], label=r["label"] + " (eq 42)")
-        ax[1].plot(c["time"] / DAY, c["controller.dv_combined_m_s"], ls="--", label=r["label"] + " (|F1+F2|)")
+        lab = f"{r['label']} ({'20 days' if r['group'] == 'mid' else 'full'})"
+        lw = 0.6 if r["group"] == "mid" else 1.2
+        ax[0].plot(c["time"] / DAY, c["target.omega_norm_deg_s"], lw=lw, label=lab)
+        ax[1].plot(c["time"] / DAY, c["controller.dv_sum_m_s"], lw=lw, label=lab + " eq 42")
+        ax[1].plot(c["time"] / DAY, c["controller.dv_combined_m_s"], lw=lw, ls="--", label=lab + " |F1+F2|")
     ax[0].axhline(6, color="k", lw=0.7, ls=":")
     ax[0].axhline(4, color="k", lw=0.7, ls=":")
     ax[0].scatter([4 * 30.44], [4], marker="*", s=150, c="r", zorder=5, label="paper: ~4 months to 4 deg/s")
@@ -653,10 +661,12 @@ def study_optimise_ariane5(args, argv, t0):
         else:
             _proxy(r)
     write_rows(rows, out / "reruns.csv")
+    opt_runs_wall = sum(float(t.get("wall_time_s") or 0.0) for t in table)
     v = {"budget.stop_time_s": A5_OPT["stop_time"], "budget.popsize": A5_OPT["popsize"],
          "budget.maxiter": A5_OPT["maxiter"], "budget.evaluated": len(table),
          "budget.simulated": sum(1 for t in table if t.get("status") not in ("gated", "")),
-         "optimise_wall_s": round(opt_wall, 1), "generations": best.get("generations", best.get("nit"))}
+         "optimise_wall_s": round(opt_wall, 1), "generations": best.get("generations", best.get("nit")),
+         "runs_wall_s_sum": round(R.runs_wall_s + opt_runs_wall, 1), "optimise.runs_wall_s_sum": round(opt_runs_wall, 1)}
     for i, t in enumerate(tau):
         v[f"best.tau_m{i + 1}"] = t
     v["best.objective"] = best["best_objective"]
