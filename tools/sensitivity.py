@@ -142,7 +142,7 @@ class Runner:
         P = unit(ecc) if norm(ecc) > 1e-6 else unit(r)
         Q = cross(W, P)
         los = unit(sub(vec("chaser.r0_CN_N"), r))
-        return {"L_P": dot(L, P), "L_Q": dot(L, Q), "L_W": dot(L, W), "L_los": dot(L, los)}
+        return {"l0_p": dot(L, P), "l0_q": dot(L, Q), "l0_w": dot(L, W), "l0_los": dot(L, los)}
 
 
 def item(group, label, point=None, **kw):
@@ -378,7 +378,7 @@ def study_ariane4(args, argv, t0):
          ["decay [deg/s/day]", "ΔV eq 42 rate [m/s/day]", "predicted days to 3 deg/s", "predicted ΔV eq 42 [m/s]"],
          f"ariane4: every choice over the {P / DAY:g}-day proxy horizon; optimum = the nominal optimum of docs/sweeps.md",
          FIG / "sens_ariane4_choices.png", paper={"dv_pred_eq42": PAPER["ariane4_dv"]})
-    scatter_vs([r for r in rows if r.get("decay_deg_s_day")], "L_W", "decay_deg_s_day",
+    scatter_vs([r for r in rows if r.get("decay_deg_s_day")], "l0_w", "decay_deg_s_day",
                "|cos| of the initial angular momentum with the orbit normal", f"decay over {P / DAY:g} days [deg/s per day]",
                "ariane4: decay rate against the orbit-normal share of L0 (all choices)", FIG / "sens_ariane4_decay_vs_LW.png",
                base_y=rows[0]["decay_deg_s_day"])
@@ -388,7 +388,7 @@ def study_ariane4(args, argv, t0):
     v = {"proxy_days": P / DAY}
     for r in rows + orows:
         p = f"{r['group']}.{r['label']}"
-        for k in ("decay_deg_s_day", "dv_rate", "dvc_rate", "t_pred_days", "dv_pred_eq42", "dv_pred_comb", "L_W"):
+        for k in ("decay_deg_s_day", "dv_rate", "dvc_rate", "t_pred_days", "dv_pred_eq42", "dv_pred_comb", "l0_w"):
             v[f"{p}.{k}"] = r.get(k)
         v[f"{p}.status"] = r.get("status")
         v[f"{p}.constraints_ok"] = r.get("constraints_ok")
@@ -516,7 +516,7 @@ def study_ariane5(args, argv, t0):
     sphere_map(rows, "decay_deg_s_day", f"mean decay of |ω_t| over {days} days [deg/s per day]",
                f"ariane5: decay over the first {days} days against the ECI direction of ω0 (body rates (6, 4, 7) deg/s)",
                FIG / "sens_ariane5_sphere_decay.png", marks=marks)
-    for key, name in (("L_W", "orbit normal W"), ("L_P", "apse line P")):
+    for key, name in (("l0_w", "orbit normal W"), ("l0_p", "apse line P")):
         scatter_vs([r for r in rows if r.get("decay_deg_s_day")], key, "decay_deg_s_day",
                    f"|cos| of the initial angular momentum with the {name}", f"decay over {days} days [deg/s per day]",
                    f"ariane5: decay rate against the share of L0 along the {name} (all choices)",
@@ -530,7 +530,7 @@ def study_ariane5(args, argv, t0):
     for r in rows:
         p = f"{r['group']}.{r['label']}"
         for k in ("decay_deg_s_day", "dv_rate", "dvc_rate", "t6_pred_days", "dv_pred_eq42", "dv_pred_comb",
-                  "L_P", "L_W", "L_los"):
+                  "l0_p", "l0_w", "l0_los"):
             v[f"{p}.{k}"] = r.get(k)
         v[f"{p}.status"] = r.get("status")
         v[f"{p}.constraints_ok"] = r.get("constraints_ok")
