@@ -15,7 +15,7 @@ CCORE_SOURCES := $(wildcard src/eddybrake/csrc/*.c src/eddybrake/csrc/*.h orches
 FMU_SOURCES := $(wildcard src/eddybrake/*.py src/fmu_common/*.py src/*_fmu/*.py tools/fmu_*.py tools/fmi2_shim/*) \
                $(CCORE_SOURCES)
 
-.PHONY: venv ccore test conformance demo fmus fmus3 ssp system-fmus bench validate clean
+.PHONY: venv ccore test conformance demo fmus fmus3 ssp system-fmus bench validate clean sensors
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -84,8 +84,20 @@ demo: ssp
 validate: ssp
 	$(PY) orchestrator/validate.py
 
+# The pose sensors of seed 000 Table 1 (issue 19 point 4): ariane4 and ariane4_<sensor> over 2 days
+# -> docs/data/sensors.json (tools/sensor_study.py; docs/sensors.md)
+sensors: ssp
+	$(PY) tools/sensor_study.py
+
 bench: ssp
 	$(PY) bench/report.py
 
 clean:
 	rm -rf build dist src/eddybrake/_c*.so orchestrator/_gs_step.so fmus/*.fmu fmus/.built fmus/fmi3 fmus/cross-check fmus/systems ssp/*.ssp results
+
+# The papers' figures reproduced from full runs of the cases (tools/figures.py, docs/figures.md):
+# docs/figures/*.png, the Envisat figures of docs/envisat/ (tools/envisat_report.py) and the
+# numbers of the captions, docs/data/figures.json.  The runs go to build/figures_runs/.
+.PHONY: figures
+figures: ssp
+	$(PY) tools/figures.py --out docs/data/figures.json

@@ -357,14 +357,88 @@ def test_linear2d_signed_and_theta_d():
         pytest.approx(0.0, abs=1e-15)
 
 
-def test_vector_law_rejects_theta_d_and_linear2d_rejects_axis_on_z():
+def test_vector_law_rejects_theta_d_off_its_cone_range_and_linear2d_rejects_axis_on_z():
     s = planar_state(1.2, 1.0, 0.0, 0.0)
-    with pytest.raises(ValueError, match="desired_angle_rad must be 0 rad"):
-        g.guidance_errors(s, (1, 0, 0), 10.0, 0.1, "vector")
+    for bad in (-0.1, 0.5 * math.pi + 1e-9, 3.0):      # a cone half-angle: [0, pi/2]
+        with pytest.raises(ValueError, match=r"desired_angle_rad must be in \[0, pi/2\] rad"):
+            g.guidance_errors(s, (1, 0, 0), 10.0, bad, "vector")
     with pytest.raises(ValueError, match="coil axis off the z axis"):
         g.guidance_errors(s, (0, 0, 1), 10.0, 0.0, "linear2d")
     with pytest.raises(ValueError, match="pointing_law must be one of"):
         g.guidance_errors(s, (1, 0, 0), 10.0, 0.0, "sine")
+
+
+@pytest.mark.parametrize("theta_d", [math.pi / 2, 0.4, 1e-3])
+@pytest.mark.parametrize("mode", g.EPS_R_DOT_MODES)
+def test_vector_law_at_theta_d_matches_numpy_truth(theta_d, mode):
+    """The vector law at a desired angle: the coil pointed at m_d, the direction at theta_d from
+    u_r in the chaser's orbital plane, built here with numpy (m_d . u_r = cos theta_d,
+    m_d . h = 0, unit, on the side of h x u_r); e = m_hat x m_d; e_dot by central differences
+    along the instantaneous motion (r + r_dot t, the chaser turning at omega_c, h fixed); the
+    torque of eq (41) with p = e, q = e_dot."""
+    rng = np.random.default_rng(RNG_SEED + 7)
+    gains = g.nominal_gains(TAUS)
+    R1, R2, R3, R4, R5 = gains
+    for _ in range(40):
+        s = small_rel_velocity(random_sensed(rng), rng)
+        a = rng.normal(size=3)
+        a /= np.linalg.norm(a)
+        inertia = random_inertia(rng)
+        err = g.guidance_errors(s, tuple(a), 10.0, theta_d, "vector", mode)
+        tq = g.maneuvers(err, gains, 1402.0, 10.0, inertia)[2]
+        R_C = rot(s.q_CN)
+        r = np.subtract(s.r_TN_N, s.r_CN_N)
+        rd = np.subtract(s.v_TN_N, s.v_CN_N)
+        h = np.cross(s.r_CN_N, s.v_CN_N)
+        m = R_C @ a
+        w = R_C @ np.asarray(s.omega_CN_C, float)
+
+        def m_d_at(t):
+            uu = (r + rd * t) / np.linalg.norm(r + rd * t)
+            hp = h - (h @ uu) * uu                      # h projected off u_r
+            p = np.cross(hp, uu) / np.linalg.norm(np.cross(hp, uu))
+            return math.cos(theta_d) * uu + math.sin(theta_d) * p, uu
+
+        md, u = m_d_at(0.0)
+        assert md @ u == pytest.approx(math.cos(theta_d), abs=1e-12)
+        p_part = md - math.cos(theta_d) * u          # sin(theta_d) p: perpendicular to h and u_r
+        assert p_part @ h == pytest.approx(0.0, abs=1e-12 * np.linalg.norm(h))
+        assert np.linalg.norm(md) == pytest.approx(1.0, abs=1e-14)
+        assert np.cross(h, u) @ md >= 0.0
+
+        def e_at(t):
+            return np.cross(Rotation.from_rotvec(w * t).apply(m), m_d_at(t)[0])
+        dt = 1e-5
+        e, e_dot = e_at(0.0), (e_at(dt) - e_at(-dt)) / (2 * dt)
+        np.testing.assert_allclose(R_C @ np.asarray(err.p_C), e, atol=1e-12)
+        np.testing.assert_allclose(R_C @ np.asarray(err.d_C), e_dot, atol=1e-6 * (1 + np.linalg.norm(e_dot)))
+        assert err.eps_theta == pytest.approx(np.linalg.norm(e), abs=1e-13)
+        assert err.pointing_angle == pytest.approx(math.acos(np.clip(m @ u, -1, 1)), abs=1e-7)
+        T = np.asarray(inertia) @ (R_C.T @ (R4 * e + R5 * e_dot))
+        np.testing.assert_allclose(tq, T, atol=1e-6 * np.linalg.norm(T) + 1e-9)
+        m_d, m_d_dot = g.desired_coil_axis(tuple(u), tuple((rd - (u @ rd) * u) / np.linalg.norm(r)),
+                                           s.r_CN_N, s.v_CN_N, theta_d)
+        np.testing.assert_allclose(m_d, md, atol=1e-13)
+        np.testing.assert_allclose(m_d_dot, (m_d_at(dt)[0] - m_d_at(-dt)[0]) / (2 * dt), atol=1e-8)
+
+
+def test_vector_law_at_theta_d_zero_on_target_and_degenerate_axis():
+    """Along-track line of sight in an equatorial orbit: m_d = -radial at pi/2, zero error there
+    and zero torque; a line of sight along the orbit normal has no such direction: ValueError."""
+    r_c, v_c = (7.0e6, 0.0, 0.0), (0.0, 7.5e3, 0.0)
+    u = (0.0, 1.0, 0.0)
+    m_d, _ = g.desired_coil_axis(u, (0.0, 0.0, 0.0), r_c, v_c, math.pi / 2)
+    np.testing.assert_allclose(m_d, (-1.0, 0.0, 0.0), atol=1e-16)
+    m_d, _ = g.desired_coil_axis(u, (0.0, 0.0, 0.0), r_c, v_c, 0.3)
+    np.testing.assert_allclose(m_d, (-math.sin(0.3), math.cos(0.3), 0.0), atol=1e-16)
+    # chaser body axes = N, coil along -x of N: on target, no torque
+    s = Sensed((7.0e6, 10.0, 0.0), v_c, r_c, v_c, (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+               (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    err = g.guidance_errors(s, (-1.0, 0.0, 0.0), 10.0, math.pi / 2, "vector")
+    assert err.eps_theta < 1e-16 and err.pointing_angle == pytest.approx(math.pi / 2)   # cos(pi/2)
+    with pytest.raises(ValueError, match="line of sight off the chaser's orbit normal"):
+        g.guidance_errors(s._replace(r_TN_N=(7.0e6, 0.0, 10.0)), (-1.0, 0.0, 0.0), 10.0,
+                          math.pi / 2, "vector")
 
 
 def test_cosine_law_is_quadratic_in_pointing_angle():
@@ -683,8 +757,11 @@ def test_parameter_validation_messages(name, value, message):
 
 
 def test_parameter_combinations_and_unknown_names():
-    with pytest.raises(ValueError, match="desired_angle_rad must be 0 rad with pointing_law"):
-        Controller(dict(pointing_law="vector", desired_angle_rad=0.1))
+    for bad in (-0.1, 2.0):
+        with pytest.raises(ValueError, match=r"desired_angle_rad must be in \[0, pi/2\] rad with "
+                                             "pointing_law 'vector'"):
+            Controller(dict(pointing_law="vector", desired_angle_rad=bad))
+    Controller(dict(pointing_law="vector", desired_angle_rad=0.5 * math.pi))   # configuration perp
     with pytest.raises(ValueError, match=r"unknown controller parameter\(s\) \['tau_m6'\]"):
         Controller(dict(tau_m6=1.0))
     Controller(dict(tau_m3=math.inf))  # inf switches a term off

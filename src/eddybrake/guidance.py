@@ -11,6 +11,8 @@ Layers (all plain floats, stdlib only - this module runs inside the controller F
 * pure kernels, one equation each: :func:`distance_error` (35), :func:`distance_error_rate`
   (37), :func:`pointing_error_cosine` (36), :func:`pointing_error_rate_cosine` (38),
   :func:`pointing_error_linear2d` (52), :func:`pointing_error_vector` (3D generalisation of 52),
+  :func:`desired_coil_axis` (the vector law's target direction at a desired angle theta_d of
+  eq 36, e.g. configuration perpendicular),
   :func:`force_mc1` (39), :func:`force_mc2` (40), :func:`torque_mc1` (41), :func:`draw_chi` (46),
   :func:`inaccurate_gains` (44), :func:`inaccurate_maneuvers` (47), :func:`delta_v` (42);
 * :func:`guidance_errors` - all control variables of one sensed state (eqs 34-38, 17, 52);
@@ -34,7 +36,7 @@ from __future__ import annotations
 import cmath
 import random
 from dataclasses import dataclass, fields
-from math import atan2, cos, floor, isfinite, pi, sqrt
+from math import atan2, cos, floor, isfinite, pi, sin, sqrt
 from typing import NamedTuple, Sequence
 
 from . import compiled
@@ -46,7 +48,7 @@ __all__ = [
     "Sensed", "GuidanceErrors", "StepOutput", "ControllerParams", "Controller", "DelayLine",
     "distance_error", "distance_error_rate", "pointing_error_cosine",
     "pointing_error_rate_cosine", "pointing_error_linear2d", "pointing_error_rate_linear2d",
-    "pointing_error_vector", "pointing_error_rate_vector", "pointing_angle",
+    "pointing_error_vector", "pointing_error_rate_vector", "desired_coil_axis", "pointing_angle",
     "relative_attitude_angle", "force_mc1", "force_mc2", "torque_mc1", "draw_chi",
     "guidance_errors", "maneuvers", "nominal_gains", "inaccurate_gains", "inaccurate_maneuvers",
     "hold_average", "delta_v",
@@ -337,6 +339,59 @@ def pointing_error_rate_vector(u_r: Vec3, u_r_dot: Vec3, m_hat: Vec3, omega_c: V
     return add(cross(cross(omega_c, m_hat), u_r), cross(m_hat, u_r_dot))
 
 
+def desired_coil_axis(u_r: Vec3, u_r_dot: Vec3, r_c: Vec3, v_c: Vec3,
+                      theta_d: float) -> tuple[Vec3, Vec3]:
+    """Desired coil axis at the angle theta_d from the line of sight, and its rate.
+
+    .. math::
+        \\hat m_d = \\cos\\theta_d\\,\\vec u_r + \\sin\\theta_d\\,\\hat p, \\quad
+        \\hat p = \\frac{\\vec h\\times\\vec u_r}{|\\vec h\\times\\vec u_r|}, \\quad
+        \\vec h = \\vec r_c\\times\\vec v_c, \\\\
+        \\dot{\\hat m}_d = \\cos\\theta_d\\,\\dot{\\vec u}_r + \\sin\\theta_d\\,\\dot{\\hat p}, \\quad
+        \\dot{\\hat p} = \\frac{\\dot{\\vec q} - (\\hat p\\cdot\\dot{\\vec q})\\hat p}{|\\vec q|}, \\quad
+        \\vec q = \\vec h\\times\\vec u_r,\\; \\dot{\\vec q} = \\vec h\\times\\dot{\\vec u}_r
+
+    The desired angle of eq (36) fixes the coil axis only up to a turn about u_r; this picks the
+    direction of the cone in the chaser's orbital plane (``p`` perpendicular to the orbit normal
+    ``h`` and to u_r: for an along-track line of sight, -radial), so the vector law points the
+    coil at a direction and holds all of its attitude but the turn about the coil axis, as at
+    theta_d = 0 (where ``m_d = u_r``).  theta_d = pi/2 is the configuration perpendicular of seed
+    000 sec. IV.A.1.  Not in seed 000.  ``h`` is taken constant in the rate (it moves only with the
+    thrust and the perturbations of the chaser's orbit, orders of magnitude slower than u_r).
+
+    Parameters
+    ----------
+    u_r, u_r_dot : Vec3
+        Unit line of sight and its rate [1/s], N.
+    r_c, v_c : Vec3
+        Chaser position [m] and velocity [m/s], N (their cross product: the orbit normal).
+    theta_d : float
+        Desired angle between coil axis and line of sight [rad], 0 <= theta_d <= pi/2.
+
+    Returns
+    -------
+    (Vec3, Vec3)
+        ``(m_d, m_d_dot)``: unit desired axis [-] and its rate [1/s], N.
+
+    Raises
+    ------
+    ValueError
+        If the line of sight is along the chaser's orbit normal (no such plane).
+    """
+    h = cross(r_c, v_c)
+    q = cross(h, u_r)
+    qn = norm(q)
+    if qn == 0.0:
+        raise ValueError("pointing_law 'vector' with desired_angle_rad != 0 needs a line of sight "
+                         f"off the chaser's orbit normal, got u_r = {u_r}")
+    inv_q = 1.0 / qn
+    p = scale(inv_q, q)
+    q_dot = cross(h, u_r_dot)
+    p_dot = scale(inv_q, sub(q_dot, scale(dot(p, q_dot), p)))
+    c, sd = cos(theta_d), sin(theta_d)
+    return add(scale(c, u_r), scale(sd, p)), add(scale(c, u_r_dot), scale(sd, p_dot))
+
+
 def pointing_angle(u_r: Vec3, m_hat: Vec3) -> float:
     """Angle psi between coil axis and line of sight, atan2(|m x u|, m . u), in [0, pi] [rad]."""
     return atan2(norm(cross(m_hat, u_r)), dot(m_hat, u_r))
@@ -517,7 +572,10 @@ def guidance_errors(s: Sensed, coil_axis_C: Vec3, d: float, theta_d: float = 0.0
       then :math:`\\mathbf I_c^{-1}\\vec T = (\\epsilon_\\theta R_{m4} +
       \\dot\\epsilon_\\theta R_{m5})\\vec k` as in eq (57);
     * ``"vector"``: :math:`\\vec e = \\hat m_c\\times\\vec u_r`, :math:`\\dot{\\vec e}`;
-      scalar outputs ``eps_theta = |e| = sin psi`` and ``eps_theta_dot = d|e|/dt``.
+      scalar outputs ``eps_theta = |e| = sin psi`` and ``eps_theta_dot = d|e|/dt``; with
+      ``0 < theta_d <= pi/2`` the same law toward :math:`\\hat m_d` of :func:`desired_coil_axis`
+      instead of u_r: :math:`\\vec e = \\hat m_c\\times\\hat m_d`, ``eps_theta`` = sin of the
+      angle between them.
 
     Parameters
     ----------
@@ -528,7 +586,7 @@ def guidance_errors(s: Sensed, coil_axis_C: Vec3, d: float, theta_d: float = 0.0
     d : float
         Desired distance [m].
     theta_d : float
-        Desired angle [rad] (0 for the vector law).
+        Desired angle [rad] (vector law: 0, or a cone half-angle up to pi/2).
     pointing_law : {"cosine", "linear2d", "vector"}
     eps_r_dot_mode : {"derivative", "literal"}
 
@@ -565,14 +623,22 @@ def guidance_errors(s: Sensed, coil_axis_C: Vec3, d: float, theta_d: float = 0.0
         k_C = quat_rotate(q_NC, _Z_N)                                      # eq 57 axis
         p_C = scale(eps_theta, k_C)
         d_C = scale(eps_theta_dot, k_C)
-    elif pointing_law == "vector":
-        if theta_d != 0.0:
-            raise ValueError("desired_angle_rad must be 0 rad with pointing_law 'vector', "
-                             f"got {theta_d}")
+    elif pointing_law == "vector" and theta_d == 0.0:
         e = pointing_error_vector(u_r, m_hat)
         e_dot = pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c)
         eps_theta = norm(e)                                                # |e| = sin psi
         eps_theta_dot = dot(e, e_dot) / eps_theta if eps_theta > 0.0 else 0.0   # d|e|/dt
+        p_C = quat_rotate(q_NC, e)
+        d_C = quat_rotate(q_NC, e_dot)
+    elif pointing_law == "vector":                     # at theta_d: toward m_d, 0 < theta_d <= pi/2
+        if not (0.0 < theta_d <= 0.5 * pi):
+            raise ValueError("desired_angle_rad must be in [0, pi/2] rad with pointing_law "
+                             f"'vector' (a cone half-angle), got {theta_d}")
+        m_d, m_d_dot = desired_coil_axis(u_r, u_r_dot, r_c, v_c, theta_d)
+        e = pointing_error_vector(m_d, m_hat)                              # m_hat x m_d
+        e_dot = pointing_error_rate_vector(m_d, m_d_dot, m_hat, omega_c)
+        eps_theta = norm(e)                                                # sin angle(m_hat, m_d)
+        eps_theta_dot = dot(e, e_dot) / eps_theta if eps_theta > 0.0 else 0.0
         p_C = quat_rotate(q_NC, e)
         d_C = quat_rotate(q_NC, e_dot)
     else:
@@ -859,7 +925,9 @@ class ControllerParams:
     desired_distance_m : float
         d [m], > 0 (eq 35).
     desired_angle_rad : float
-        theta_d [rad] in [-pi, pi] (eq 36; signed for 'linear2d'; must be 0 for 'vector').
+        theta_d [rad] in [-pi, pi] (eq 36; signed for 'linear2d'; in [0, pi/2] for 'vector', where
+        theta_d != 0 points the coil at :func:`desired_coil_axis`, in the chaser's orbital plane;
+        pi/2 is the configuration perpendicular of seed 000 IV.A.1).
     pointing_law : str
         'cosine' (eq 36/38/41), 'linear2d' (eq 52/57) or 'vector'.
     eps_r_dot_mode : str
@@ -920,9 +988,9 @@ class ControllerParams:
             v = getattr(self, name)
             if v not in allowed:
                 raise ValueError(f"{name} must be one of {allowed}, got {v!r}")
-        if self.pointing_law == "vector" and self.desired_angle_rad != 0.0:
-            raise ValueError("desired_angle_rad must be 0 rad with pointing_law 'vector', "
-                             f"got {self.desired_angle_rad!r}")
+        if self.pointing_law == "vector" and not (0.0 <= self.desired_angle_rad <= 0.5 * pi):
+            raise ValueError("desired_angle_rad must be in [0, pi/2] rad with pointing_law "
+                             f"'vector' (a cone half-angle), got {self.desired_angle_rad!r}")
         if not (isinstance(self.seed, int) and not isinstance(self.seed, bool)):
             raise ValueError(f"seed must be an integer, got {self.seed!r}")
         a = self.coil_axis_C
@@ -1067,7 +1135,7 @@ class Controller:
                               p.pointing_law, p.eps_r_dot_mode)
         return err, maneuvers(err, self._gains, p.mass_kg, p.desired_distance_m, self._inertia)
 
-    def step(self, t: float, h: float, sensed: Sensed) -> StepOutput:
+    def step(self, t: float, h: float, sensed: Sensed, valid: bool = True) -> StepOutput:
         """Sample at ``t`` [s] and return the maneuvers executed during ``[t, t + h]``.
 
         Parameters
@@ -1078,11 +1146,17 @@ class Controller:
             Length of the coming communication step [s], > 0 (may vary between calls).
         sensed : Sensed
             The sensed state at ``t``.
+        valid : bool
+            ``False``: the pose measurement of this sample is invalid (target out of the
+            sensor's field of view or range, src/sensor_fmu): :meth:`hold` runs instead and
+            ``sensed`` is not read.
 
         Returns
         -------
         StepOutput
         """
+        if not valid:
+            return self.hold(t, h)
         core = self._core
         if core is None:
             return self._step_reference(t, h, sensed)
@@ -1144,6 +1218,64 @@ class Controller:
             self._dv_printed, self._dv_combined))
         self._last = out
         return out
+
+    def hold(self, t: float, h: float) -> StepOutput:
+        """A sample without a valid measurement: no new command, the last one is held.
+
+        Nothing is computed from a sensed state and nothing is drawn (eq 46): no sample enters
+        the delay line, whose last sample holds on (its zero-order hold, eq 47), so the executed
+        maneuver over ``[t, t + h]`` is the delayed held signal of the last valid sample (zero
+        before the first) and the Delta-V of eq (42) goes on accumulating over it.  The error,
+        nominal-command and draw fields of the output repeat those of the last output (zeros
+        before the first step); ``t``, ``h``, the executed maneuvers and the Delta-V sums are
+        this step's.  Same time checks and bookkeeping as :meth:`step`; the compiled core's
+        ``hold`` is the C mirror of :meth:`_hold_reference` (tests/test_compiled_controller.py).
+        """
+        core = self._core
+        if core is None:
+            executed, dv_printed, dv_combined = self._hold_reference(t, h)
+        else:
+            held = core.hold(t, h)
+            if held is None:   # nonzero status, nothing changed: the reference raises its error
+                self._pull()
+                try:
+                    held = self._hold_reference(t, h)
+                finally:
+                    self._push()
+            executed, dv_printed, dv_combined = held
+        last = self._last
+        if last is None:
+            zero = (0.0, 0.0, 0.0)
+            errors = (0.0,) * 8 + (zero, zero, zero)
+            chi = (0.0,) * 5
+        else:
+            errors, chi = tuple(last[2:13]), last.chi
+        out = _tuple_new(StepOutput, (t, h) + errors + (
+            tuple(executed[0:3]), tuple(executed[3:6]), tuple(executed[6:9]), chi,
+            dv_printed, dv_combined))
+        self._last = out
+        return out
+
+    def _hold_reference(self, t: float, h: float) -> tuple[tuple[float, ...], float, float]:
+        """:meth:`hold` in Python: (executed 9 floats, Delta-V sums) with the state advanced;
+        the reference the compiled ``hold`` follows operation for operation."""
+        if not (isfinite(t) and isfinite(h) and h > 0.0):
+            raise ValueError(f"h must be > 0 s and t, h finite, got t={t!r}, h={h!r}")
+        t_next = self._t_next
+        if t_next is not None and t < t_next and t < t_next - 1e-9 * max(1.0, abs(t)):
+            raise ValueError(f"t must be >= {t_next} s (end of the previous step), got {t}")
+        p = self.params
+        line = self._delay
+        t1 = t + h
+        pieces = line.pieces(t, t1)
+        line.release(t1)
+        executed = hold_average(pieces, h)
+        dv_printed, dv_combined = delta_v(pieces, p.mass_kg, p.d_th_m)
+        self._dv_printed += dv_printed
+        self._dv_combined += dv_combined
+        self._t_next = t1
+        self._n_steps += 1
+        return executed, self._dv_printed, self._dv_combined
 
     @property
     def last_output(self) -> StepOutput | None:

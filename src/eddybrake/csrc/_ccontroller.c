@@ -13,7 +13,8 @@
  * inaccuracy draws are the caller's random.Random: `random` is its bound method, called five
  * times where the reference draws (after the checks that can fail, so a rejected step leaves the
  * stream alone as the reference does).  get_state()/set_state() move the evolving state in the
- * Python reference's format (DelayLine.get_state for the line). */
+ * Python reference's format (DelayLine.get_state for the line).  hold(t, h): a sample without a
+ * valid measurement (Controller._hold_reference): the last command held, no draws. */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
@@ -40,6 +41,7 @@ enum {
     ST_DIVISION = 6,        /* a zero divisor, where Python raises ZeroDivisionError */
     ST_SAMPLE_ORDER = 7,    /* DelayLine.push: t not after the last sample */
     ST_RELEASED = 8,        /* DelayLine.pieces: interval starts before the released horizon */
+    ST_VECTOR_AXIS = 9,     /* vector law at theta_d != 0: line of sight on the chaser's orbit normal */
 };
 
 /* ------------------------------------------------------------------------------------------
@@ -132,6 +134,24 @@ static inline vec3 pointing_error_vector(vec3 u_r, vec3 m_hat) { return v3_cross
 static inline vec3 pointing_error_rate_vector(vec3 u_r, vec3 u_r_dot, vec3 m_hat, vec3 omega_c)
 {
     return v3_add(v3_cross(v3_cross(omega_c, m_hat), u_r), v3_cross(m_hat, u_r_dot));
+}
+
+/* desired_coil_axis (the vector law at theta_d != 0): ST_VECTOR_AXIS where the reference raises */
+static inline int desired_coil_axis(vec3 u_r, vec3 u_r_dot, vec3 r_c, vec3 v_c, double theta_d,
+                                    vec3 *m_d, vec3 *m_d_dot)
+{
+    vec3 h = v3_cross(r_c, v_c);
+    vec3 q = v3_cross(h, u_r);
+    double qn = v3_norm(q);
+    if (qn == 0.0) return ST_VECTOR_AXIS;
+    double inv_q = 1.0 / qn;
+    vec3 p = v3_scale(inv_q, q);
+    vec3 q_dot = v3_cross(h, u_r_dot);
+    vec3 p_dot = v3_scale(inv_q, v3_sub(q_dot, v3_scale(v3_dot(p, q_dot), p)));
+    double c = cos(theta_d), sd = sin(theta_d);
+    *m_d = v3_add(v3_scale(c, u_r), v3_scale(sd, p));
+    *m_d_dot = v3_add(v3_scale(c, u_r_dot), v3_scale(sd, p_dot));
+    return ST_OK;
 }
 
 /* pointing_angle */
@@ -231,9 +251,20 @@ static int guidance_errors(const sensed_t *s, vec3 coil_axis_C, double d, double
         p_C = v3_scale(eps_theta, k_C);
         d_C = v3_scale(eps_theta_dot, k_C);
     }
-    else {   /* LAW_VECTOR (theta_d == 0 by the parameter check) */
+    else if (theta_d == 0.0) {   /* LAW_VECTOR */
         vec3 e = pointing_error_vector(u_r, m_hat);
         vec3 e_dot = pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c);
+        eps_theta = v3_norm(e);
+        eps_theta_dot = eps_theta > 0.0 ? v3_dot(e, e_dot) / eps_theta : 0.0;
+        p_C = quat_rotate(q_NC, e);
+        d_C = quat_rotate(q_NC, e_dot);
+    }
+    else {   /* LAW_VECTOR toward m_d: 0 < theta_d <= pi/2 by the parameter check */
+        vec3 m_d, m_d_dot;
+        status = desired_coil_axis(u_r, u_r_dot, s->r_CN_N, s->v_CN_N, theta_d, &m_d, &m_d_dot);
+        if (status) return status;
+        vec3 e = pointing_error_vector(m_d, m_hat);
+        vec3 e_dot = pointing_error_rate_vector(m_d, m_d_dot, m_hat, omega_c);
         eps_theta = v3_norm(e);
         eps_theta_dot = eps_theta > 0.0 ? v3_dot(e, e_dot) / eps_theta : 0.0;
         p_C = quat_rotate(q_NC, e);
@@ -636,6 +667,56 @@ rejected:
     Py_RETURN_NONE;
 }
 
+/* Controller._hold_reference: a sample without a valid measurement (guidance.Controller.hold).
+ * No sensed state, no draws, no new sample: the line's last sample holds on.  Returns a new
+ * (executed 9-tuple, dv_printed, dv_combined) with the state advanced, Py_None (status != 0,
+ * nothing changed) or NULL (a Python error: argument types, memory). */
+static PyObject *Controller_hold(ControllerObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 2) {
+        PyErr_Format(PyExc_TypeError, "hold(t, h) takes 2 arguments, got %zd", nargs);
+        return NULL;
+    }
+    double t, h;
+    int status = ST_OK;
+    if (!exact_float(args[0], &t) || !exact_float(args[1], &h)) { status = ST_INPUT; goto rejected; }
+    if (!(isfinite(t) && isfinite(h) && h > 0.0)) { status = ST_TIME; goto rejected; }
+    if (self->has_t_next && t < self->t_next && t < self->t_next - 1e-9 * fmax(1.0, fabs(t))) {
+        status = ST_TIME;
+        goto rejected;
+    }
+    delay_line *line = &self->line;
+    double t1 = t + h;
+    if (!scratch_reserve(self, line->n + 1)) return NULL;
+    Py_ssize_t count;
+    status = delay_pieces(line, t, t1, self->dur, self->index, &count);
+    if (status) goto rejected;
+    double executed[WIDTH], dv_printed, dv_combined;
+    hold_average(line, self->dur, self->index, count, h, executed);
+    delta_v(line, self->dur, self->index, count, self->mass_kg, self->d_th_m, &dv_printed,
+            &dv_combined);
+    dv_printed = self->dv_printed + dv_printed;
+    dv_combined = self->dv_combined + dv_combined;
+    PyObject *exec_tuple = ebk_tuple_doubles(executed, WIDTH);
+    if (exec_tuple == NULL) return NULL;
+    PyObject *out = Py_BuildValue("(Ndd)", exec_tuple, dv_printed, dv_combined);
+    if (out == NULL) return NULL;
+
+    /* commit */
+    delay_release(line, t1);
+    self->dv_printed = dv_printed;
+    self->dv_combined = dv_combined;
+    self->has_t_next = 1;
+    self->t_next = t1;
+    self->n_steps++;
+    self->status = ST_OK;
+    return out;
+
+rejected:
+    self->status = status;
+    Py_RETURN_NONE;
+}
+
 static PyObject *optional_float(int has, double x)
 {
     if (has) return PyFloat_FromDouble(x);
@@ -809,6 +890,9 @@ static PyObject *Controller_get_len(ControllerObject *self, void *Py_UNUSED(clos
 static PyMethodDef Controller_methods[] = {
     {"step", (PyCFunction)(void (*)(void))Controller_step, METH_FASTCALL,
      "step(t, h, sensed, random) -> StepOutput, or None on a nonzero status (nothing changed)"},
+    {"hold", (PyCFunction)(void (*)(void))Controller_hold, METH_FASTCALL,
+     "hold(t, h) -> (executed 9-tuple, dv_printed, dv_combined), or None on a nonzero status: "
+     "a sample without a valid measurement, the last command held"},
     {"get_state", (PyCFunction)Controller_get_state, METH_NOARGS,
      "get_state() -> (t_next, n_steps, dv_printed, dv_combined, DelayLine state)"},
     {"set_state", (PyCFunction)Controller_set_state, METH_VARARGS,
