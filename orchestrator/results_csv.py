@@ -7,7 +7,7 @@ header's (a run cut off while writing its last line) are skipped.  Values are pa
 rounded (numpy's string cast, as Python's ``float``), so a column read here equals, double for
 double, what the master recorded (tests/test_results_csv.py).
 
-Used by plots.py, report_html.py, nonlinear2d.py, validation/, the sweep and tools/envisat_report.py.
+Used by plots.py, report_html.py (the run report), nonlinear2d.py, validation/, the sweep and tools/envisat_report.py.
 """
 from __future__ import annotations
 

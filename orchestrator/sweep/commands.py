@@ -388,9 +388,9 @@ def cmd_plot(args) -> int:
 
 
 def cmd_report(args) -> int:
-    """report.html of a finished sweep (orchestrator/report_html.py) from its results.csv and
+    """report.html of a finished sweep (orchestrator/report_sweep.py) from its results.csv and
     sweep.json, with links to the runs' own report.html."""
-    from orchestrator.report_html import write_sweep_report
+    from orchestrator.report_sweep import write_sweep_report
     out = Path(args.dir)
     table = out / "results.csv"
     if not table.is_file():
