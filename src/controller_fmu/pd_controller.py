@@ -32,9 +32,8 @@ from eddybrake.checks import UNIT_NORM_TOL, is_unit_norm  # the tolerance of the
 from eddybrake.guidance import EPS_R_DOT_MODES, INACCURACY_MODES, Controller, ControllerParams, Sensed
 from fmu_common import FINITE, NON_NEGATIVE, POSITIVE, FmuSlave, Range
 from fmu_common.cases import start_values, start_vector
-from fmu_common.cores import controller_params
+from fmu_common.cores import controller_error_outputs, controller_outputs, controller_params
 
-_RAD2DEG = 180.0 / pi
 _INERTIA = ("xx", "yy", "zz", "xy", "xz", "yz")
 _TAU_TEXT = ("switch the term off with a very large value, e.g. 1e300 (1/tau^2 is then exactly 0, "
              "1/tau a negligible 1e-300)")
@@ -279,22 +278,7 @@ class PdController(FmuSlave):
             err, _ = self._controller.evaluate(self._sensed())
         except ValueError:   # e.g. chaser on the target, linear2d axis on z: doStep reports it
             return
-        e = err.eps_a_dot_N
-        self._set_error_outputs(err.eps_r, err.eps_r_dot, err.eps_theta, err.eps_theta_dot,
-                                err.pointing_angle, err.r_norm, err.eps_a,
-                                sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]), err.omega_c)
-
-    def _set_error_outputs(self, eps_r, eps_r_dot, eps_theta, eps_theta_dot, psi, distance,
-                           eps_a, eps_a_dot, omega_c):
-        self.eps_r = eps_r
-        self.eps_r_dot = eps_r_dot
-        self.eps_theta = eps_theta
-        self.eps_theta_dot = eps_theta_dot
-        self.pointing_angle_deg = psi * _RAD2DEG
-        self.distance_m = distance
-        self.eps_a_deg = eps_a * _RAD2DEG
-        self.eps_a_dot_deg_s = eps_a_dot * _RAD2DEG
-        self.omega_c_deg_s = omega_c * _RAD2DEG
+        self.__dict__.update(controller_error_outputs(err))     # the outputs are plain attributes
 
     def _check_inputs(self):
         """Checks of the inputs the host set since the last step (flagged by ``input_flags``).
@@ -329,25 +313,7 @@ class PdController(FmuSlave):
         if self._inputs_dirty and not self._check_inputs():
             return False
         out = self._controller.step(current_time, step_size, self._sensed())
-        f1, f2 = out.F_mc1_N, out.F_mc2_N
-        self.F_man_N = [f1[0] + f2[0], f1[1] + f2[1], f1[2] + f2[2]]
-        self.T_man_C = list(out.T_mc1_C)
-        self.F1_N = list(f1)
-        self.F2_N = list(f2)
-        rt, rc = self.r_TN_N, self.r_CN_N
-        rx, ry, rz = rt[0] - rc[0], rt[1] - rc[1], rt[2] - rc[2]
-        self.eps_r = out.eps_r
-        self.eps_r_dot = out.eps_r_dot
-        self.eps_theta = out.eps_theta
-        self.eps_theta_dot = out.eps_theta_dot
-        self.pointing_angle_deg = out.pointing_angle * _RAD2DEG
-        self.distance_m = sqrt(rx * rx + ry * ry + rz * rz)   # = |r| of the core (vec.norm)
-        self.eps_a_deg = out.eps_a * _RAD2DEG
-        self.eps_a_dot_deg_s = out.eps_a_dot_norm * _RAD2DEG
-        self.omega_c_deg_s = out.omega_c * _RAD2DEG
-        self.dv_sum_m_s = out.dv_printed
-        self.dv_combined_m_s = out.dv_combined
-        self.chi_1, self.chi_2, self.chi_3, self.chi_4, self.chi_5 = out.chi
+        self.__dict__.update(controller_outputs(out, self.r_TN_N, self.r_CN_N))
         return True
 
     # ------------------------------------------------------------------ FMI value access

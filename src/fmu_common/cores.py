@@ -110,7 +110,45 @@ def controller_params(p, mass_kg: float, inertia_C, coil_axis_C) -> ControllerPa
         d_th_m=p.d_th_m, seed=p.seed)
 
 
+#: rad -> deg, as the controller FMU's angle outputs are declared
+_RAD2DEG = 180.0 / math.pi
+
+
+def controller_error_outputs(err) -> dict:
+    """The controller FMU's error outputs of the sensed state, by FMI variable name, from
+    ``Controller.evaluate``'s errors ``err`` (seed 000 eqs 17, 34-37 are the core's; here only
+    rad -> deg and |eps_a_dot|): what the FMU holds before its first doStep and what the
+    monolithic loop reports then (src/controller_fmu/pd_controller.py, orchestrator/monolithic.py)."""
+    e = err.eps_a_dot_N
+    return {"eps_r": err.eps_r, "eps_r_dot": err.eps_r_dot, "eps_theta": err.eps_theta,
+            "eps_theta_dot": err.eps_theta_dot, "pointing_angle_deg": err.pointing_angle * _RAD2DEG,
+            "distance_m": err.r_norm, "eps_a_deg": err.eps_a * _RAD2DEG,
+            "eps_a_dot_deg_s": math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) * _RAD2DEG,
+            "omega_c_deg_s": err.omega_c * _RAD2DEG}
+
+
+def controller_outputs(out, r_TN_N, r_CN_N) -> dict:
+    """The controller FMU's outputs after a doStep, by FMI variable name (vectors as lists), from
+    ``Controller.step``'s result ``out`` for the sensed positions ``r_TN_N``, ``r_CN_N``: the
+    executed maneuvers (seed 000 eqs 39-41, 47) with F_mc1 + F_mc2, the errors at t (eqs 35-37),
+    the Delta-V sums (eq 42) and the draws chi_1..chi_5 (eq 46); the physics is the core's, here
+    only the sum of the forces, rad -> deg and |r_TN_N - r_CN_N|.  What
+    src/controller_fmu/pd_controller.py sets and orchestrator/monolithic.py reports."""
+    f1, f2 = out.F_mc1_N, out.F_mc2_N
+    rx, ry, rz = r_TN_N[0] - r_CN_N[0], r_TN_N[1] - r_CN_N[1], r_TN_N[2] - r_CN_N[2]
+    chi = out.chi
+    return {"F_man_N": [f1[0] + f2[0], f1[1] + f2[1], f1[2] + f2[2]], "T_man_C": list(out.T_mc1_C),
+            "F1_N": list(f1), "F2_N": list(f2),
+            "eps_r": out.eps_r, "eps_r_dot": out.eps_r_dot, "eps_theta": out.eps_theta,
+            "eps_theta_dot": out.eps_theta_dot, "pointing_angle_deg": out.pointing_angle * _RAD2DEG,
+            "distance_m": math.sqrt(rx * rx + ry * ry + rz * rz),     # = |r| of the core (vec.norm)
+            "eps_a_deg": out.eps_a * _RAD2DEG, "eps_a_dot_deg_s": out.eps_a_dot_norm * _RAD2DEG,
+            "omega_c_deg_s": out.omega_c * _RAD2DEG, "dv_sum_m_s": out.dv_printed,
+            "dv_combined_m_s": out.dv_combined,
+            "chi_1": chi[0], "chi_2": chi[1], "chi_3": chi[2], "chi_4": chi[3], "chi_5": chi[4]}
+
+
 __all__ = ["TENSOR_NAMES", "COIL_FIELD", "EARTH_FIELD", "JD_J2000", "quaternion", "quaternion_message",
            "target_initial_state",
            "target_model", "chaser_initial_state", "chaser_model", "chaser_parameter_outputs",
-           "controller_params"]
+           "controller_params", "controller_outputs", "controller_error_outputs"]
