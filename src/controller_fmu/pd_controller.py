@@ -32,7 +32,7 @@ from eddybrake.checks import UNIT_NORM_TOL, is_unit_norm  # the tolerance of the
 from eddybrake.guidance import EPS_R_DOT_MODES, INACCURACY_MODES, Controller, ControllerParams, Sensed
 from fmu_common import FINITE, NON_NEGATIVE, POSITIVE, FmuSlave, Range
 from fmu_common.cases import start_values, start_vector
-from fmu_common.cores import controller_error_outputs, controller_outputs, controller_params
+from fmu_common.cores import controller_initial_outputs, controller_outputs, controller_params
 
 _INERTIA = ("xx", "yy", "zz", "xy", "xz", "yz")
 _TAU_TEXT = ("switch the term off with a very large value, e.g. 1e300 (1/tau^2 is then exactly 0, "
@@ -273,12 +273,12 @@ class PdController(FmuSlave):
             self._set_errors_at_init()
 
     def _set_errors_at_init(self):
-        """Error outputs from the initial inputs (no state change); maneuvers stay zero."""
+        """Error outputs from the initial inputs (no state change); maneuvers zero."""
         try:
             err, _ = self._controller.evaluate(self._sensed())
         except ValueError:   # e.g. chaser on the target, linear2d axis on z: doStep reports it
             return
-        self.__dict__.update(controller_error_outputs(err))     # the outputs are plain attributes
+        self.__dict__.update(controller_initial_outputs(err))     # the outputs are plain attributes
 
     def _check_inputs(self):
         """Checks of the inputs the host set since the last step (flagged by ``input_flags``).

@@ -114,17 +114,22 @@ def controller_params(p, mass_kg: float, inertia_C, coil_axis_C) -> ControllerPa
 _RAD2DEG = 180.0 / math.pi
 
 
-def controller_error_outputs(err) -> dict:
-    """The controller FMU's error outputs of the sensed state, by FMI variable name, from
+def controller_initial_outputs(err) -> dict:
+    """The controller FMU's outputs before its first doStep, by FMI variable name (vectors as
+    lists): no maneuver executed yet (F_man_N, T_man_C, F1_N, F2_N, the Delta-V sums and the
+    draws chi_1..chi_5 zero) and the errors of the initial sensed state from
     ``Controller.evaluate``'s errors ``err`` (seed 000 eqs 17, 34-37 are the core's; here only
-    rad -> deg and |eps_a_dot|): what the FMU holds before its first doStep and what the
-    monolithic loop reports then (src/controller_fmu/pd_controller.py, orchestrator/monolithic.py)."""
+    rad -> deg and |eps_a_dot|).  What src/controller_fmu/pd_controller.py sets at initialisation
+    and orchestrator/monolithic.py reports before its first step."""
     e = err.eps_a_dot_N
-    return {"eps_r": err.eps_r, "eps_r_dot": err.eps_r_dot, "eps_theta": err.eps_theta,
+    return {"F_man_N": [0.0, 0.0, 0.0], "T_man_C": [0.0, 0.0, 0.0], "F1_N": [0.0, 0.0, 0.0],
+            "F2_N": [0.0, 0.0, 0.0],
+            "eps_r": err.eps_r, "eps_r_dot": err.eps_r_dot, "eps_theta": err.eps_theta,
             "eps_theta_dot": err.eps_theta_dot, "pointing_angle_deg": err.pointing_angle * _RAD2DEG,
             "distance_m": err.r_norm, "eps_a_deg": err.eps_a * _RAD2DEG,
             "eps_a_dot_deg_s": math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) * _RAD2DEG,
-            "omega_c_deg_s": err.omega_c * _RAD2DEG}
+            "omega_c_deg_s": err.omega_c * _RAD2DEG, "dv_sum_m_s": 0.0, "dv_combined_m_s": 0.0,
+            "chi_1": 0.0, "chi_2": 0.0, "chi_3": 0.0, "chi_4": 0.0, "chi_5": 0.0}
 
 
 def controller_outputs(out, r_TN_N, r_CN_N) -> dict:
@@ -151,4 +156,4 @@ def controller_outputs(out, r_TN_N, r_CN_N) -> dict:
 __all__ = ["TENSOR_NAMES", "COIL_FIELD", "EARTH_FIELD", "JD_J2000", "quaternion", "quaternion_message",
            "target_initial_state",
            "target_model", "chaser_initial_state", "chaser_model", "chaser_parameter_outputs",
-           "controller_params", "controller_outputs", "controller_error_outputs"]
+           "controller_params", "controller_outputs", "controller_initial_outputs"]
