@@ -44,7 +44,7 @@ from .ssp import SystemStructure, one_line
 
 #: importable from here as before the split (orchestrator/slaves.py, orchestrator/gs_step.py)
 __all__ = ["STATUS", "FMUError", "NonFiniteOutput", "Transfer", "check_finite", "compile_gather",
-           "gs_step_function", "lean_gc", "Master", "Route"]
+           "gs_step_function", "lean_gc", "Master", "Route", "step_order"]
 
 log = logging.getLogger(__name__)   # terminate's failures (run.py prints them as warnings)
 log.addHandler(logging.NullHandler())
@@ -85,6 +85,44 @@ class Route:
     offset: float
 
 
+def step_order(structure: SystemStructure, order=(), algorithm: str = "gauss-seidel") -> tuple[list[str], str | None]:
+    """``(order, warning)``: the order the components of ``structure`` step in (and are read and
+    set in during initialisation), the rule of :class:`Master` and of the monolithic loop's check
+    (orchestrator/monolithic.py).
+
+    Given (``order`` not empty: ``Master(order=[...])``, ``run.py --order``, the SSD's
+    ``eb:StepOrder``): checked to name every component once.  Derived otherwise: a topological
+    order of the connection graph, ties and cycles resolved by the SSD's element order (a cycle is
+    broken at the first component of the SSD that is still waiting, docs/master.md); for a
+    Gauss-Seidel ``algorithm`` a cycle ordered so gives the ``warning`` (else ``None``), since the
+    results depend on that order."""
+    names = list(structure.components)
+    if order:
+        order = list(order)
+        if sorted(order) != sorted(names) or len(set(order)) != len(order):
+            raise ValueError(f"step order {', '.join(order)}: must name each component once "
+                             f"({', '.join(names)})")
+        return order, None
+    deps = {n: set() for n in names}
+    for c in structure.connections:
+        if c.start_element != c.end_element:
+            deps[c.end_element].add(c.start_element)
+    order, done, broken = [], set(), []
+    while len(order) < len(names):
+        ready = [n for n in names if n not in done and deps[n] <= done]
+        pick = ready[0] if ready else next(n for n in names if n not in done)
+        if not ready:
+            broken.append(pick)
+        order.append(pick)
+        done.add(pick)
+    warning = None
+    if broken and algorithm == "gauss-seidel":
+        warning = (f"the connections form a cycle; the Gauss-Seidel step order {', '.join(order)} breaks it at "
+                   f"{', '.join(broken)} by the SSD's element order (name the order with run.py --order or the "
+                   "SSD's eb:StepOrder, docs/master.md)")
+    return order, warning
+
+
 @dataclass
 class Master:
     structure: SystemStructure
@@ -95,7 +133,7 @@ class Master:
     watch: list[str] = field(default_factory=list)  # read every step (stop conditions)
     check_finite: bool = True
     compiled_step: bool | str = "auto"       # serial Gauss-Seidel step in C (module docstring)
-    order: list[str] = field(default_factory=list)  # step order; [] = derived (:meth:`_step_order`)
+    order: list[str] = field(default_factory=list)  # step order; [] = derived (:func:`step_order`)
     time: float = 0.0
     steps: int = 0
 
@@ -122,7 +160,8 @@ class Master:
 
     def instantiate(self) -> None:
         s = self.structure
-        self.order = self._step_order()
+        self.order, self.order_warning = step_order(self.structure, self.order if self.order_given else (),
+                                                    self.algorithm)
         step_counter = lambda: self.steps   # noqa: E731 (which step a logged message belongs to)
         for name, comp in s.components.items():
             if read_model_description(str(comp.fmu_path)).fmiVersion.startswith("3"):
@@ -138,40 +177,6 @@ class Master:
             except Exception as exc:
                 raise FMUError(name, function, self.start_time, 3, str(exc)) from None
         self._build_routes()
-
-    def _step_order(self) -> list[str]:
-        """The order the components step in (and are read and set in during initialisation).
-
-        Given (``Master(order=[...])``, ``run.py --order``, the SSD's ``eb:StepOrder``): checked to
-        name every component once.  Derived otherwise: a topological order of the connection graph,
-        ties and cycles resolved by the SSD's element order (a cycle is broken at the first
-        component of the SSD that is still waiting, docs/master.md); for a Gauss-Seidel master a
-        cycle ordered so sets :attr:`order_warning`, since the results depend on that order."""
-        names = list(self.structure.components)
-        if self.order_given:
-            order = list(self.order)
-            if sorted(order) != sorted(names) or len(set(order)) != len(order):
-                raise ValueError(f"step order {', '.join(order)}: must name each component once "
-                                 f"({', '.join(names)})")
-            return order
-        deps = {n: set() for n in names}
-        for c in self.structure.connections:
-            if c.start_element != c.end_element:
-                deps[c.end_element].add(c.start_element)
-        order, done, broken = [], set(), []
-        while len(order) < len(names):
-            ready = [n for n in names if n not in done and deps[n] <= done]
-            pick = ready[0] if ready else next(n for n in names if n not in done)
-            if not ready:
-                broken.append(pick)
-            order.append(pick)
-            done.add(pick)
-        if broken and self.algorithm == "gauss-seidel":
-            self.order_warning = (
-                f"the connections form a cycle; the Gauss-Seidel step order {', '.join(order)} breaks it at "
-                f"{', '.join(broken)} by the SSD's element order (name the order with run.py --order or the "
-                "SSD's eb:StepOrder, docs/master.md)")
-        return order
 
     def _build_routes(self) -> None:
         s = self.structure

@@ -61,6 +61,11 @@ THREE_BODY_RECORD = (TARGET_RECORD
                      + _vec("controller.F_man_N") + _vec("controller.T_man_C")
                      + ["controller.eps_r", "controller.eps_theta", "controller.pointing_angle_deg",
                         "controller.distance_m", "controller.dv_sum_m_s", "controller.dv_combined_m_s"])
+#: The controller's part of :data:`THREE_BODY_RECORD` as ``(variable, component index or -1)``:
+#: where :meth:`Monolithic.values` takes each value in ``fmu_common.cores.controller_outputs``.
+_CONTROLLER_KEYS = tuple((base, "xyz".index(c)) if c in ("x", "y", "z") and dot else (name, -1)
+                         for name in (n.partition(".")[2] for n in THREE_BODY_RECORD if n.startswith("controller."))
+                         for base, dot, c in [name.rpartition(".")])
 
 
 def component_values(structure: SystemStructure, name: str) -> SimpleNamespace:
@@ -133,9 +138,9 @@ def _check_system(structure: SystemStructure) -> str:
     if converted:
         raise ValueError(f"{where}: connections must carry values unchanged (factor 1, offset 0), "
                          f"got a conversion on {converted[0]}")
-    from .master import Master             # the master's own ordering rule, on the structure alone
-    order = Master._step_order(SimpleNamespace(structure=structure, order_given=False, order=[],
-                                               algorithm="gauss-seidel", order_warning=None))
+    from .master import step_order         # the master's own ordering rule, on the structure alone
+    from .run_cli import step_order_annotation
+    order, _ = step_order(structure, step_order_annotation(structure), "gauss-seidel")
     if order != ["controller", "target", "chaser"]:
         raise ValueError(f"{where}: the master's Gauss-Seidel order must be controller, target, chaser, got {order}")
     return "three-body"
@@ -238,7 +243,7 @@ class Monolithic:
     def values(self) -> list[float]:
         """The :attr:`record` variables now, as the FMUs would output them (controller outputs:
         those of its last step, or before the first step the errors of the initial state and
-        zero maneuvers, as ``pd_controller.py`` sets them)."""
+        zero maneuvers, as ``pd_controller.py`` sets them; both from ``fmu_common.cores``)."""
         tg = self.target
         s = tg.state
         out = list(s[0:13]) + [norm(s[10:13]) * _RAD2DEG] + list(tg.F_tc_avg_N) + list(tg.T_tc_avg_N) + list(tg.T_eddy_T)
@@ -246,18 +251,12 @@ class Monolithic:
             return out
         c = self.chaser.state
         out += list(c[0:13])
-        last = self._last
-        if last is None:
-            err, _ = self.controller.evaluate(self.sensed())
-            out += [0.0] * 6 + [err.eps_r, err.eps_theta, err.pointing_angle * _RAD2DEG, err.r_norm, 0.0, 0.0]
+        if self._last is None:          # before the first step: no maneuver, errors of the initial state
+            o = cores.controller_initial_outputs(self.controller.evaluate(self.sensed())[0])
         else:
-            last, sensed = last
-            f1, f2 = last.F_mc1_N, last.F_mc2_N
-            rt, rc = sensed.r_TN_N, sensed.r_CN_N            # the controller's distance is at t
-            rx, ry, rz = rt[0] - rc[0], rt[1] - rc[1], rt[2] - rc[2]
-            out += [f1[0] + f2[0], f1[1] + f2[1], f1[2] + f2[2], *last.T_mc1_C, last.eps_r, last.eps_theta,
-                    last.pointing_angle * _RAD2DEG, math.sqrt(rx * rx + ry * ry + rz * rz),
-                    last.dv_printed, last.dv_combined]
+            last, sensed = self._last      # the controller's distance is at t, of the sensed positions
+            o = cores.controller_outputs(last, sensed.r_TN_N, sensed.r_CN_N)
+        out += [o[n] if i < 0 else o[n][i] for n, i in _CONTROLLER_KEYS]
         return out
 
 
