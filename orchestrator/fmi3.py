@@ -30,8 +30,8 @@ from fmpy import extract, read_model_description
 from lxml import etree
 
 from .slaves import FMUError, SlaveLog
-from .ssp import (NS, OSP_ANNOTATION, Component, Connection, Connector, Parameter, SSPError,
-                  SystemStructure, _is_file, _number, _parse_units, open_ssp, unit_conversion)
+from .ssp import OSP_ANNOTATION, Component, Connection, Connector, SystemStructure, open_ssp
+from .ssp_values import NS, Parameter, SSPError, _is_file, _number, _parse_units, unit_conversion
 
 _TYPE = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "String": "String"}
 
