@@ -537,8 +537,10 @@ class FmuSlave(Fmi2Slave):
         """Recompute the :attr:`lazy_outputs` from the current state (subclasses)."""
 
     def get_real(self, vrs):
-        """fmi2GetReal on a value-reference table (pythonfmu's generic version calls a getter
-        closure per value after an ``isinstance`` check: ~4x slower)."""
+        """fmi2GetReal on a value-reference table, through the function compiled for the list
+        (:meth:`_compile_transfer`), instead of pythonfmu's generic version, which looks up each
+        variable and calls its getter closure after an ``isinstance`` check (the cost of the three
+        ways: bench/transfer_bench.py, docs/performance.md)."""
         if self._vr_get is None:
             self._build_vr_tables()
         if self._lazy_stale and not self._lazy_vrs.isdisjoint(vrs):
@@ -607,7 +609,8 @@ class FmuSlave(Fmi2Slave):
     def _compile_transfer(cls, vrs: tuple, table: dict, setter: bool, cast: bool = True):
         """A function moving the values of the value references ``vrs`` between the slave's
         attributes and a list, compiled once per list a host uses (hosts repeat the same list
-        at every step; a list comprehension over the table costs ~3x more per value):
+        at every step, and straight-line code skips the per-value table lookup and branch of a
+        loop over the table; bench/transfer_bench.py measures both):
         ``getter(d) -> [*d['r_N'], d['mass'], d['v_N'][2], ...]`` or ``setter(d, v)`` storing
         ``float(v[k])`` (``v[k]`` itself with ``cast=False``: the values are floats already);
         every value reference must be in ``table``.
