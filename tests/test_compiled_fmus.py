@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import sysconfig
@@ -27,6 +26,9 @@ import zipfile
 from pathlib import Path
 
 import pytest
+
+from tests.sanitizer_support import (assert_asan_build, build_sanitized_ccore, preload_env,
+                                     sanitizer_report)
 
 REPO = Path(__file__).resolve().parents[1]
 SRC = REPO / "src"
@@ -214,34 +216,16 @@ def test_environment_variable_forces_the_python_path(fmus, tmp_path):
 
 
 # ------------------------------------------------------------------------------------- sanitizers
-def _runtime(name: str) -> str | None:
-    cc = os.environ.get("CC") or "gcc"
-    if shutil.which(cc) is None:
-        return None
-    path = subprocess.run([cc, f"-print-file-name={name}"], capture_output=True, text=True).stdout.strip()
-    return path if os.path.isabs(path) and os.path.isfile(path) else None
-
-
 @pytest.mark.slow
 def test_agreement_tests_under_asan_and_ubsan(tmp_path):
     """(c) tests/test_compiled_*.py against the ASan + UBSan build, in a child with the runtimes
     preloaded (CPython itself is not instrumented; leak detection off: the interpreter keeps
     memory until exit by design).  CI=1 in the child: a module that does not load fails."""
     need_compiled("sanitizers", [p.stem for p in compiled_sources()] or ["_c*"])
-    libasan, libubsan = _runtime("libasan.so"), _runtime("libubsan.so")
-    if libasan is None:
-        if os.environ.get("CI"):
-            pytest.fail("no libasan for the sanitizer run (gcc -print-file-name=libasan.so)")
-        pytest.skip("no libasan (gcc -print-file-name=libasan.so)")
-    out = tmp_path / "asan"
-    build = subprocess.run([sys.executable, str(REPO / "tools" / "build_ccore.py"), "--sanitize", "--out", str(out)],
-                           capture_output=True, text=True, cwd=str(REPO))
-    assert build.returncode == 0, build.stdout + build.stderr
+    env = preload_env({k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "EDDYBRAKE_PURE_PYTHON")})
+    out = build_sanitized_ccore(tmp_path / "asan")
     names = [s.stem for s in compiled_sources()]
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "EDDYBRAKE_PURE_PYTHON")}
-    env.update(LD_PRELOAD=":".join(p for p in (libasan, libubsan) if p), EDDYBRAKE_CCORE_DIR=str(out), CI="1",
-               ASAN_OPTIONS="detect_leaks=0:abort_on_error=1:halt_on_error=1",
-               UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1")
+    env.update(EDDYBRAKE_CCORE_DIR=str(out), CI="1")
     probe = ("import sys; sys.path.insert(0, 'src'); from eddybrake import compiled\n"
              f"for name in {names!r}:\n"
              "    module, reason = compiled.load(name)\n"
@@ -252,9 +236,7 @@ def test_agreement_tests_under_asan_and_ubsan(tmp_path):
     assert loaded.returncode == 0, loaded.stderr[-3000:]
     files = loaded.stdout.split()
     assert len(files) == len(names) and all(Path(f).parent == out for f in files), files
-    nm = subprocess.run(["nm", "-D", "--undefined-only", files[0]], capture_output=True, text=True)
-    if nm.returncode == 0:
-        assert "__asan_" in nm.stdout, "the module in the sanitizer folder is not an ASan build"
+    assert_asan_build(Path(files[0]), "the module in the sanitizer folder")
     tests = sorted(str(p.relative_to(REPO)) for p in (REPO / "tests").glob("test_compiled_*.py")
                    if p.name != Path(__file__).name)
     if not tests:
@@ -263,7 +245,7 @@ def test_agreement_tests_under_asan_and_ubsan(tmp_path):
                           capture_output=True, text=True, cwd=str(REPO), env=env, timeout=900)
     tail = (done.stdout[-4000:] + done.stderr[-4000:])
     assert done.returncode == 0, tail
-    assert "ERROR: AddressSanitizer" not in tail and "runtime error:" not in tail, tail
+    assert not sanitizer_report(tail), tail
     assert " skipped" not in done.stdout.splitlines()[-1], tail
 
 

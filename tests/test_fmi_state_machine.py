@@ -30,12 +30,14 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 import time
 import zipfile
 from pathlib import Path
 
 import pytest
+
+from tests.sanitizer_support import (assert_asan_build, build_sanitized_ccore, c_compiler, preload_env,
+                                     sanitizer_report)
 
 REPO = Path(__file__).resolve().parents[1]
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
@@ -98,7 +100,7 @@ def write_spec(folder: Path, path: Path) -> dict:
 
 
 def _cc() -> str:
-    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    cc = c_compiler()
     if cc is None:
         if os.environ.get("CI"):
             pytest.fail("no C compiler in CI")
@@ -220,28 +222,16 @@ def test_random_call_sequences_on_the_three_fmus(fmus, tmp_path):
           + ", ".join(f"{n} {r['figures']['seconds']:.1f} s" for n, r in results.items()))
 
 
-def _runtime(name: str) -> str | None:
-    path = subprocess.run([_cc(), f"-print-file-name={name}"], capture_output=True, text=True).stdout.strip()
-    return path if os.path.isabs(path) and os.path.isfile(path) else None
-
-
 @pytest.mark.slow
 def test_random_call_sequences_under_asan_and_ubsan(fmus, tmp_path):
     """The same host, itself instrumented, against the FMUs with their shim and compiled core
     rebuilt with AddressSanitizer + UndefinedBehaviorSanitizer: no report.  CPython and
     pythonfmu's binary are not instrumented; ASAN_OPTIONS=detect_leaks=0 because the embedded
     interpreter keeps its memory until exit by design (pythonfmu never finalizes it)."""
-    libasan, libubsan = _runtime("libasan.so"), _runtime("libubsan.so")
-    if libasan is None:
-        if os.environ.get("CI"):
-            pytest.fail("no libasan (cc -print-file-name=libasan.so)")
-        pytest.skip("no libasan (cc -print-file-name=libasan.so)")
+    env = preload_env(_clean_env())
     import fmpy
     from tools.fmu_build import libpython_path
-    ccore = tmp_path / "ccore"
-    build = subprocess.run([sys.executable, str(REPO / "tools" / "build_ccore.py"), "--sanitize", "--out", str(ccore)],
-                           capture_output=True, text=True, cwd=str(REPO))
-    assert build.returncode == 0, build.stdout + build.stderr
+    ccore = build_sanitized_ccore(tmp_path / "ccore")
     shim = tmp_path / "shim_asan.so"
     subprocess.run([_cc(), "-O1", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
                     "-fno-sanitize-recover=undefined", "-shared", "-fPIC", "-fvisibility=hidden",
@@ -256,18 +246,12 @@ def test_random_call_sequences_under_asan_and_ubsan(fmus, tmp_path):
         assert shipped, f"{name} ships no compiled core"
         for module in shipped:
             shutil.copy2(ccore / module.name, module)
-        nm = subprocess.run(["nm", "-D", "--undefined-only", str(shipped[0])], capture_output=True, text=True)
-        if nm.returncode == 0:
-            assert "__asan_" in nm.stdout, f"{shipped[0]} is not an ASan build"
+        assert_asan_build(shipped[0], str(shipped[0]))
         folders[name] = folder
     host = compile_host(tmp_path / "fmi_fsm_host_asan", sanitize=True)
-    env = _clean_env()
-    env.update(LD_PRELOAD=":".join(p for p in (libasan, libubsan) if p),
-               ASAN_OPTIONS="detect_leaks=0:abort_on_error=1:halt_on_error=1",
-               UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1")
     results = run_hosts(host, folders, SANITIZER_SEQUENCES, env, tmp_path)
     for name, r in results.items():
-        report = "ERROR: AddressSanitizer" in r["stderr"] or "runtime error:" in r["stderr"]
+        report = sanitizer_report(r["stderr"])
         assert not report and r["returncode"] == 0 and r["figures"] is not None, _explain(name, r)
         assert r["figures"]["failures"] == 0, _explain(name, r)
         # the instrumented modules were the ones loaded: no fall-back to the Python core (its
