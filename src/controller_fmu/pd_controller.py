@@ -313,7 +313,7 @@ class PdController(FmuSlave):
         if self._inputs_dirty and not self._check_inputs():
             return False
         out = self._controller.step(current_time, step_size, self._sensed())
-        self.__dict__.update(controller_outputs(out, self.r_TN_N, self.r_CN_N))
+        controller_outputs(out, self.r_TN_N, self.r_CN_N, self.__dict__)   # the outputs are plain attributes
         return True
 
     # ------------------------------------------------------------------ FMI value access

@@ -132,25 +132,37 @@ def controller_initial_outputs(err) -> dict:
             "chi_1": 0.0, "chi_2": 0.0, "chi_3": 0.0, "chi_4": 0.0, "chi_5": 0.0}
 
 
-def controller_outputs(out, r_TN_N, r_CN_N) -> dict:
+def controller_outputs(out, r_TN_N, r_CN_N, d: dict | None = None) -> dict:
     """The controller FMU's outputs after a doStep, by FMI variable name (vectors as lists), from
     ``Controller.step``'s result ``out`` for the sensed positions ``r_TN_N``, ``r_CN_N``: the
     executed maneuvers (seed 000 eqs 39-41, 47) with F_mc1 + F_mc2, the errors at t (eqs 35-37),
     the Delta-V sums (eq 42) and the draws chi_1..chi_5 (eq 46); the physics is the core's, here
     only the sum of the forces, rad -> deg and |r_TN_N - r_CN_N|.  What
-    src/controller_fmu/pd_controller.py sets and orchestrator/monolithic.py reports."""
+    src/controller_fmu/pd_controller.py sets and orchestrator/monolithic.py reports.
+
+    Stored into ``d`` (a new dict when None) and returned: the FMU passes its ``__dict__``, where
+    its outputs live, so the values are written once, without an intermediate dict."""
+    if d is None:
+        d = {}
     f1, f2 = out.F_mc1_N, out.F_mc2_N
+    d["F_man_N"] = [f1[0] + f2[0], f1[1] + f2[1], f1[2] + f2[2]]
+    d["T_man_C"] = list(out.T_mc1_C)
+    d["F1_N"] = list(f1)
+    d["F2_N"] = list(f2)
     rx, ry, rz = r_TN_N[0] - r_CN_N[0], r_TN_N[1] - r_CN_N[1], r_TN_N[2] - r_CN_N[2]
-    chi = out.chi
-    return {"F_man_N": [f1[0] + f2[0], f1[1] + f2[1], f1[2] + f2[2]], "T_man_C": list(out.T_mc1_C),
-            "F1_N": list(f1), "F2_N": list(f2),
-            "eps_r": out.eps_r, "eps_r_dot": out.eps_r_dot, "eps_theta": out.eps_theta,
-            "eps_theta_dot": out.eps_theta_dot, "pointing_angle_deg": out.pointing_angle * _RAD2DEG,
-            "distance_m": math.sqrt(rx * rx + ry * ry + rz * rz),     # = |r| of the core (vec.norm)
-            "eps_a_deg": out.eps_a * _RAD2DEG, "eps_a_dot_deg_s": out.eps_a_dot_norm * _RAD2DEG,
-            "omega_c_deg_s": out.omega_c * _RAD2DEG, "dv_sum_m_s": out.dv_printed,
-            "dv_combined_m_s": out.dv_combined,
-            "chi_1": chi[0], "chi_2": chi[1], "chi_3": chi[2], "chi_4": chi[3], "chi_5": chi[4]}
+    d["eps_r"] = out.eps_r
+    d["eps_r_dot"] = out.eps_r_dot
+    d["eps_theta"] = out.eps_theta
+    d["eps_theta_dot"] = out.eps_theta_dot
+    d["pointing_angle_deg"] = out.pointing_angle * _RAD2DEG
+    d["distance_m"] = math.sqrt(rx * rx + ry * ry + rz * rz)     # = |r| of the core (vec.norm)
+    d["eps_a_deg"] = out.eps_a * _RAD2DEG
+    d["eps_a_dot_deg_s"] = out.eps_a_dot_norm * _RAD2DEG
+    d["omega_c_deg_s"] = out.omega_c * _RAD2DEG
+    d["dv_sum_m_s"] = out.dv_printed
+    d["dv_combined_m_s"] = out.dv_combined
+    d["chi_1"], d["chi_2"], d["chi_3"], d["chi_4"], d["chi_5"] = out.chi
+    return d
 
 
 __all__ = ["TENSOR_NAMES", "COIL_FIELD", "EARTH_FIELD", "JD_J2000", "quaternion", "quaternion_message",
