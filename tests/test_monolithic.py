@@ -141,6 +141,20 @@ def test_unsupported_systems_are_refused():
         run(s, stop=10.5)
 
 
+
+def test_the_order_check_reads_the_ssd_step_order():
+    """The system check asks the master's ordering rule (orchestrator.master.step_order) with the
+    SSD's eb:StepOrder, as run.py does: an SSD that names another order is refused; the master's
+    own order for the same structure is what the check compares."""
+    from orchestrator.master import step_order
+    from orchestrator.run_cli import EB_NS, RUN_ANNOTATION, step_order_annotation
+    s = copy.deepcopy(load(REPO / "ssp" / "ariane4.ssp"))
+    assert step_order(s, step_order_annotation(s))[0] == ["controller", "target", "chaser"]
+    s.annotations[RUN_ANNOTATION].find(".//eb:StepOrder", {"eb": EB_NS}).set("components", "target,controller,chaser")
+    assert step_order(s, step_order_annotation(s)) == (["target", "controller", "chaser"], None)
+    with pytest.raises(ValueError, match="order must be controller, target, chaser, got.*target', 'controller'"):
+        Monolithic(s)
+
 def test_record_names_are_fmu_outputs():
     """Every recorded column is an output of the FMU it is named after (the master records it)."""
     from orchestrator.ssp import fmu_variables
