@@ -110,7 +110,62 @@ def controller_params(p, mass_kg: float, inertia_C, coil_axis_C) -> ControllerPa
         d_th_m=p.d_th_m, seed=p.seed)
 
 
+#: rad -> deg, as the controller FMU's angle outputs are declared
+_RAD2DEG = 180.0 / math.pi
+
+
+def controller_initial_outputs(err) -> dict:
+    """The controller FMU's outputs before its first doStep, by FMI variable name (vectors as
+    lists): no maneuver executed yet (F_man_N, T_man_C, F1_N, F2_N, the Delta-V sums and the
+    draws chi_1..chi_5 zero) and the errors of the initial sensed state from
+    ``Controller.evaluate``'s errors ``err`` (seed 000 eqs 17, 34-37 are the core's; here only
+    rad -> deg and |eps_a_dot|).  What src/controller_fmu/pd_controller.py sets at initialisation
+    and orchestrator/monolithic.py reports before its first step."""
+    e = err.eps_a_dot_N
+    return {"F_man_N": [0.0, 0.0, 0.0], "T_man_C": [0.0, 0.0, 0.0], "F1_N": [0.0, 0.0, 0.0],
+            "F2_N": [0.0, 0.0, 0.0],
+            "eps_r": err.eps_r, "eps_r_dot": err.eps_r_dot, "eps_theta": err.eps_theta,
+            "eps_theta_dot": err.eps_theta_dot, "pointing_angle_deg": err.pointing_angle * _RAD2DEG,
+            "distance_m": err.r_norm, "eps_a_deg": err.eps_a * _RAD2DEG,
+            "eps_a_dot_deg_s": math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) * _RAD2DEG,
+            "omega_c_deg_s": err.omega_c * _RAD2DEG, "dv_sum_m_s": 0.0, "dv_combined_m_s": 0.0,
+            "chi_1": 0.0, "chi_2": 0.0, "chi_3": 0.0, "chi_4": 0.0, "chi_5": 0.0}
+
+
+def controller_outputs(out, r_TN_N, r_CN_N, d: dict | None = None) -> dict:
+    """The controller FMU's outputs after a doStep, by FMI variable name (vectors as lists), from
+    ``Controller.step``'s result ``out`` for the sensed positions ``r_TN_N``, ``r_CN_N``: the
+    executed maneuvers (seed 000 eqs 39-41, 47) with F_mc1 + F_mc2, the errors at t (eqs 35-37),
+    the Delta-V sums (eq 42) and the draws chi_1..chi_5 (eq 46); the physics is the core's, here
+    only the sum of the forces, rad -> deg and |r_TN_N - r_CN_N|.  What
+    src/controller_fmu/pd_controller.py sets and orchestrator/monolithic.py reports.
+
+    Stored into ``d`` (a new dict when None) and returned: the FMU passes its ``__dict__``, where
+    its outputs live, so the values are written once, without an intermediate dict."""
+    if d is None:
+        d = {}
+    f1, f2 = out.F_mc1_N, out.F_mc2_N
+    d["F_man_N"] = [f1[0] + f2[0], f1[1] + f2[1], f1[2] + f2[2]]
+    d["T_man_C"] = list(out.T_mc1_C)
+    d["F1_N"] = list(f1)
+    d["F2_N"] = list(f2)
+    rx, ry, rz = r_TN_N[0] - r_CN_N[0], r_TN_N[1] - r_CN_N[1], r_TN_N[2] - r_CN_N[2]
+    d["eps_r"] = out.eps_r
+    d["eps_r_dot"] = out.eps_r_dot
+    d["eps_theta"] = out.eps_theta
+    d["eps_theta_dot"] = out.eps_theta_dot
+    d["pointing_angle_deg"] = out.pointing_angle * _RAD2DEG
+    d["distance_m"] = math.sqrt(rx * rx + ry * ry + rz * rz)     # = |r| of the core (vec.norm)
+    d["eps_a_deg"] = out.eps_a * _RAD2DEG
+    d["eps_a_dot_deg_s"] = out.eps_a_dot_norm * _RAD2DEG
+    d["omega_c_deg_s"] = out.omega_c * _RAD2DEG
+    d["dv_sum_m_s"] = out.dv_printed
+    d["dv_combined_m_s"] = out.dv_combined
+    d["chi_1"], d["chi_2"], d["chi_3"], d["chi_4"], d["chi_5"] = out.chi
+    return d
+
+
 __all__ = ["TENSOR_NAMES", "COIL_FIELD", "EARTH_FIELD", "JD_J2000", "quaternion", "quaternion_message",
            "target_initial_state",
            "target_model", "chaser_initial_state", "chaser_model", "chaser_parameter_outputs",
-           "controller_params"]
+           "controller_params", "controller_outputs", "controller_initial_outputs"]
