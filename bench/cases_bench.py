@@ -32,11 +32,8 @@ Derived: **FMI layer** of an FMU = its FMI calls - its physics (the two measured
 calls), what the separate measurements do not account for (interaction, caches, the
 instrumentation).
 
-``--profile-steps``: a sampling profile of the bare master on ``ariane4`` (py-spy, Python frames,
-if installed in the venv, else cProfile): time in the physics core, in the FMU scripts and
-fmu_common, and in the master (with the native FMI calls it makes); then the functions with the
-most self and inclusive time, in us per macro step.  (py-spy's ``--native`` mode attributes
-Python frames less reliably here and slows the process down, so it is not used.)
+``--profile-steps``: then a sampling profile of the bare master on ``ariane4``
+(``bench/master_profile.py``: py-spy, else cProfile), in us per macro step.
 
 Prints markdown to stdout.
 """
@@ -48,12 +45,9 @@ import json
 import math
 import os
 import platform
-import re
-import shutil
 import statistics
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -61,6 +55,8 @@ REPO = Path(__file__).resolve().parents[1]
 for p in (REPO, REPO / "src"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
+
+from master_profile import run_profile  # noqa: E402  (bench/ is the script's folder)
 
 CASES = ("ariane4", "ariane5", "sphere2d", "envisat")
 clock = time.perf_counter
@@ -332,128 +328,6 @@ def format_cases(results: list[dict]) -> str:
     return "\n".join(L)
 
 
-# ----------------------------------------------------------------------------- profile
-def profile_child(case: str, steps: int) -> dict:
-    """Run the bare master ``steps`` steps (the process a profiler samples); us per step."""
-    from orchestrator.master import Master
-    from orchestrator.ssp import load
-    structure = load(REPO / "ssp" / f"{case}.ssp")
-    m = Master(structure, step_size=structure.step_size, record=[])
-    m.initialize()
-    for _ in range(20):
-        m.do_step()
-    t0 = clock()
-    for _ in range(steps):
-        m.do_step()
-    us = (clock() - t0) / steps * 1e6
-    m.terminate()
-    return {"us_per_step": us, "steps": steps}
-
-
-_FRAME = re.compile(r"^(?P<func>.*) \((?P<file>[^()]*?)(?::(?P<line>\d+))?\)$")
-
-
-def _frame(frame: str) -> str:
-    """``function (folder/file)`` of one py-spy frame ``function (path/file.py:line)``."""
-    m = _FRAME.match(frame)
-    if not m:
-        return frame
-    return f"{m.group('func')} ({'/'.join(m.group('file').split('/')[-2:])})"
-
-
-def _category(key: str) -> str:
-    if "eddybrake/" in key:
-        return "physics core (src/eddybrake)"
-    if "orchestrator/master.py" in key:
-        return ("master (orchestrator/master.py), with the native FMI calls under it: ctypes, shim, "
-                "pythonfmu C++")
-    return "FMU scripts (src/*_fmu) and fmu_common (slave wrapper, generated transfer code)"
-
-
-def analyse_pyspy(raw: str) -> dict:
-    """Samples inside ``Master.do_step`` of a py-spy ``raw`` (collapsed stacks) profile: by
-    category of the innermost Python frame, self time and inclusive time per function."""
-    cats, self_t, incl = collections.Counter(), collections.Counter(), collections.Counter()
-    total = 0
-    for line in raw.splitlines():
-        stack, _, n = line.rpartition(" ")
-        frames = stack.split(";")
-        if not n.isdigit() or not any(f.startswith("Master.do_step ") for f in frames):
-            continue
-        n = int(n)
-        total += n
-        keys = [_frame(f) for f in frames[[i for i, f in enumerate(frames) if f.startswith("Master.do_step ")][0]:]]
-        self_t[keys[-1]] += n
-        cats[_category(keys[-1])] += n
-        for k in set(keys[1:]):                       # below Master.do_step itself
-            incl[k] += n
-    return {"total": total, "cats": cats, "self": self_t, "incl": incl}
-
-
-def run_profile(case: str, steps: int, us_per_step: float | None) -> str:
-    """py-spy (sampling, in a child process) of the bare master on ``case``, else cProfile."""
-    spy = shutil.which("py-spy") or str(Path(sys.executable).parent / "py-spy")
-    child = [sys.executable, str(Path(__file__).resolve()), "--_profile-child", case, "--steps", str(steps)]
-    if not Path(spy).is_file():
-        return ("(py-spy is not installed in the venv: cProfile instead, which inflates small functions)\n\n"
-                + cprofile(case, steps))
-    with tempfile.TemporaryDirectory(prefix="cases_bench_prof_") as tmp:
-        raw = Path(tmp) / "raw.txt"
-        out = subprocess.run([spy, "record", "-r", str(RATE), "-f", "raw", "-o", str(raw), "--", *child],
-                             capture_output=True, text=True, cwd=REPO)
-        if out.returncode or not raw.is_file():
-            return (f"(py-spy failed: {out.stderr.strip().splitlines()[-1:]}; cProfile instead)\n\n"
-                    + cprofile(case, steps))
-        child_out = json.loads([x for x in out.stdout.splitlines() if x.startswith("{")][-1])
-        return format_profile(analyse_pyspy(raw.read_text()), child_out, case, us_per_step)
-
-
-RATE = 250          # py-spy samples per second
-
-
-def format_profile(a: dict, child: dict, case: str, us_per_step: float | None) -> str:
-    tot = a["total"] or 1
-    us = us_per_step or child["us_per_step"]
-    k = us / tot
-    L = [f"Sampling profile of `{case}` (py-spy {RATE} Hz, Python frames; {child['steps']} macro steps of the bare "
-         f"master, {child['us_per_step']:.1f} us/step while sampled; {a['total']} samples inside Master.do_step). "
-         f"Shares are converted to us with the {us:.1f} us/step of the co-simulation measured above. Time in native "
-         "code counts for the Python function that called it.", "",
-         "| where (innermost Python frame) | us/step | share |", "|---|---|---|"]
-    for cat, n in a["cats"].most_common():
-        L.append(f"| {cat} | {n * k:.1f} | {n / tot:.0%} |")
-    L += ["", "Functions with the most self time:", "", "| function | self us/step | share |", "|---|---|---|"]
-    for key, n in a["self"].most_common(25):
-        L.append(f"| `{key}` | {n * k:.1f} | {n / tot:.1%} |")
-    L += ["", "Inclusive time (the function and what it calls):", "",
-          "| function | inclusive us/step | share |", "|---|---|---|"]
-    for key, n in a["incl"].most_common(25):
-        L.append(f"| `{key}` | {n * k:.1f} | {n / tot:.0%} |")
-    return "\n".join(L)
-
-
-def cprofile(case: str, steps: int) -> str:
-    """Fallback: cProfile of the bare master loop (deterministic, inflates small functions)."""
-    import cProfile
-    import io
-    import pstats
-    from orchestrator.master import Master
-    from orchestrator.ssp import load
-    structure = load(REPO / "ssp" / f"{case}.ssp")
-    m = Master(structure, step_size=structure.step_size, record=[])
-    m.initialize()
-    prof = cProfile.Profile()
-    prof.enable()
-    for _ in range(steps):
-        m.do_step()
-    prof.disable()
-    m.terminate()
-    s = io.StringIO()
-    st = pstats.Stats(prof, stream=s).sort_stats("tottime")
-    st.print_stats(25)
-    return f"cProfile of `{case}`, {steps} steps (times are totals over the run):\n\n```\n{s.getvalue().strip()}\n```"
-
-
 # ----------------------------------------------------------------------------- main
 def child_main(measure, case: str, steps: int, repeats: int) -> int:
     """The child side of :func:`measure_in_children`: ``measure(case, steps, repeats)`` with every
@@ -488,13 +362,9 @@ def main(argv=None) -> int:
     p.add_argument("--no-profile", action="store_true")
     p.add_argument("--quick", action="store_true", help="smoke run: 100 steps x 2, short profile")
     p.add_argument("--_one", help=argparse.SUPPRESS)
-    p.add_argument("--_profile-child", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args._one:
         return child_main(measure_case, args._one, args.steps, args.repeats)
-    if args._profile_child:
-        print(json.dumps(profile_child(args._profile_child, args.steps)))
-        return 0
     if args.quick:
         args.steps, args.repeats, args.profile_steps = 100, 2, 2000
     results, failed = measure_in_children(Path(__file__).resolve(), args.cases.split(","), args.steps,
