@@ -124,6 +124,7 @@ def build(archive: str | Path, out: str | Path, step_size: float | None = None,
     from orchestrator.ssp import SSPError, load
     from fmu_manipulation_toolbox.assembly import Assembly, AssemblyError
     from fmu_manipulation_toolbox.container import FMUContainerError
+    from fmpy import read_model_description
 
     archive, out = Path(archive).resolve(), Path(out).resolve()
     case = out.stem
@@ -171,6 +172,14 @@ def build(archive: str | Path, out: str | Path, step_size: float | None = None,
                 for p in comp.parameters.values():
                     root.add_start_value(fmu_of[comp.name], p.name, _value_text(p.value))
                     n_start += 1
+            # an input no connection drives (e.g. the controller's measurement_valid without a
+            # sensor FMU) becomes an input of the container: the toolbox refuses a dangling one,
+            # and a user of the system FMU can drive it (it keeps its start value otherwise)
+            driven = {(c.end_element, c.end_connector) for c in structure.connections}
+            for comp in structure.components.values():
+                for v in read_model_description(str(comp.fmu_path)).modelVariables:
+                    if v.causality == "input" and (comp.name, v.name) not in driven:
+                        root.add_input(f"{comp.name}.{v.name}", fmu_of[comp.name], v.name)
             for comp, var in exposed:
                 if comp not in fmu_of:
                     raise SystemFmuError(f"{archive}: no component '{comp}' for the output {comp}.{var}")
