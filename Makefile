@@ -84,6 +84,12 @@ demo: ssp
 validate: ssp
 	$(PY) orchestrator/validate.py
 
+# Re-run every study behind a number in docs/ (docs/data/*.json) and rewrite the tagged numbers
+# (tools/reproduce.py, docs/reproduce.md); `make reproduce ARGS='--only cases'`, ARGS=--no-run
+.PHONY: reproduce
+reproduce: ssp
+	$(PY) tools/reproduce.py $(ARGS)
+
 bench: ssp
 	$(PY) bench/report.py
 

@@ -15,7 +15,8 @@ which writes ``docs/data/my_study.json``::
 ``command`` is the argv (a ``.py`` path first, relative to the repository root) that
 ``make reproduce`` (tools/reproduce.py) runs with the venv's python to re-write the file.  Values are
 flat (keys ``[a-z0-9_.-]+``; a nested dict is flattened with dots) and each a number, string, bool or
-None; a non-finite float is refused (JSON has no NaN).
+None; a non-finite float is refused (JSON has no NaN).  The value ``wall_s`` is reserved: the
+study's wall time, as in the record's field (``make reproduce`` writes its own measure into both).
 
 In the markdown a value is printed by a tag ``<!--n:STUDY:KEY:FMT-->TEXT<!--/n-->`` where TEXT is
 ``format(value, FMT)`` (FMT a Python format spec, empty = ``str(value)``); :func:`tags` finds them,
@@ -135,6 +136,7 @@ def write_study(name: str, command, description: str, values: dict, wall_s: floa
     wall = float(wall_s)
     if not math.isfinite(wall) or wall < 0:
         raise DocDataError(f"wall_s must be a finite non-negative number of seconds, got {wall_s!r}")
+    flat["wall_s"] = round(wall, 1)          # also a value, so that docs can quote it (reproduce updates it)
     record = {
         "study": name,
         "command": command,
@@ -292,12 +294,17 @@ def rewrite(path: Path | str, records: dict) -> tuple[int, list[str]]:
 def untagged_numbers(path: Path | str, text: str | None = None) -> list[str]:
     """Numeric literals outside tags inside the checked regions (``<!--numbers-->`` ...
     ``<!--/numbers-->``) of a markdown file, as ``file:line: 'literal' in: <line>``.  Inline code
-    (`...`) is skipped: commands and their flags are not results."""
+    (`...`), indented and fenced code blocks and link targets are skipped: commands are not results."""
     path = Path(path)
     text = path.read_text(encoding="utf-8") if text is None else text
-    found, inside = [], False
+    found, inside, fenced = [], False, False
     for lineno, line in enumerate(text.splitlines(), 1):
         stripped = line.strip()
+        if stripped.startswith("```"):
+            fenced = not fenced
+            continue
+        if fenced or line.startswith(("    ", "\t")):       # code blocks: commands, not results
+            continue
         if stripped == REGION_OPEN:
             if inside:
                 raise DocDataError(f"{path}:{lineno}: {REGION_OPEN} inside another checked region")
