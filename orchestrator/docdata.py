@@ -118,9 +118,10 @@ def _check_command(command):
 
 
 def write_study(name: str, command, description: str, values: dict, wall_s: float,
-                path: Path | str | None = None) -> Path:
+                path: Path | str | None = None, needs=()) -> Path:
     """Write ``docs/data/<name>.json`` (or ``path``) with ``generated_at`` (UTC now) and ``commit``
-    filled in; returns the path.  ``values`` may be nested (flattened with dots)."""
+    filled in; returns the path.  ``values`` may be nested (flattened with dots).  ``needs``: the
+    studies whose data files this one reads (make reproduce runs them first; optional field)."""
     if not isinstance(name, str) or not STUDY_NAME.match(name):
         raise DocDataError(f"study name {name!r} must match [a-z0-9_]+")
     command = _check_command(command)
@@ -146,6 +147,12 @@ def write_study(name: str, command, description: str, values: dict, wall_s: floa
         "wall_s": round(wall, 1),
         "values": dict(sorted(flat.items())),
     }
+    needs = list(needs)
+    if needs:
+        bad = [n for n in needs if not isinstance(n, str) or not STUDY_NAME.match(n)]
+        if bad:
+            raise DocDataError(f"needs: {bad!r} are not study names")
+        record["needs"] = needs
     out = Path(path) if path is not None else data_path(name)
     if path is None and not out.parent.is_dir():
         out.parent.mkdir(parents=True)
@@ -177,6 +184,9 @@ def read_study(source: str | Path) -> dict:
         raise DocDataError(f"{path}: {exc}") from None
     if not isinstance(record["values"], dict):
         raise DocDataError(f"{path}: 'values' must be an object")
+    needs = record.get("needs", [])
+    if not isinstance(needs, list) or not all(isinstance(n, str) and STUDY_NAME.match(n) for n in needs):
+        raise DocDataError(f"{path}: 'needs' must be a list of study names")
     for key, value in record["values"].items():
         if not KEY_NAME.match(key):
             raise DocDataError(f"{path}: value key {key!r} must match [a-z0-9_.-]+")
@@ -186,8 +196,27 @@ def read_study(source: str | Path) -> dict:
 
 
 def studies(data_dir: Path = DATA_DIR) -> dict:
-    """name -> record of every ``data_dir/*.json``."""
-    return {p.stem: read_study(p) for p in sorted(Path(data_dir).glob("*.json"))}
+    """name -> record of every ``data_dir/*.json``, in run order: by name, a study after the ones
+    it ``needs`` (an unknown or circular need is a DocDataError)."""
+    found = {p.stem: read_study(p) for p in sorted(Path(data_dir).glob("*.json"))}
+    ordered, state = {}, {}
+
+    def visit(name, chain):
+        if state.get(name) == "done":
+            return
+        if state.get(name) == "visiting":
+            raise DocDataError(f"circular 'needs': {' -> '.join(chain + [name])}")
+        state[name] = "visiting"
+        for need in found[name].get("needs", []):
+            if need not in found:
+                raise DocDataError(f"study {name!r} needs {need!r}, which has no docs/data/{need}.json")
+            visit(need, chain + [name])
+        state[name] = "done"
+        ordered[name] = found[name]
+
+    for name in found:
+        visit(name, [])
+    return ordered
 
 
 class Tag:
@@ -291,14 +320,27 @@ def rewrite(path: Path | str, records: dict) -> tuple[int, list[str]]:
     return (changed if not problems else 0), problems
 
 
+def _cells(line):
+    """The cells of a markdown table row (``\\|`` is not a separator)."""
+    cells = re.split(r"(?<!\\)\|", line.strip())
+    return cells[1:-1] if len(cells) >= 2 else cells
+
+
+_SEPARATOR = re.compile(r"^\s*\|?\s*:?-{3,}:?\s*(\|\s*:?-{3,}:?\s*)*\|?\s*$")
+
+
 def untagged_numbers(path: Path | str, text: str | None = None) -> list[str]:
     """Numeric literals outside tags inside the checked regions (``<!--numbers-->`` ...
-    ``<!--/numbers-->``) of a markdown file, as ``file:line: 'literal' in: <line>``.  Inline code
+    ``<!--/numbers-->``) of a markdown file, as ``file:line: 'literal' untagged in: <line>``.
+
+    In a table the header row and the first column (the quantity's name, e.g. "time to |w| <= 3
+    deg/s") are labels and not checked; every other cell, and every line of text, is.  Inline code
     (`...`), indented and fenced code blocks and link targets are skipped: commands are not results."""
     path = Path(path)
     text = path.read_text(encoding="utf-8") if text is None else text
+    lines = text.splitlines()
     found, inside, fenced = [], False, False
-    for lineno, line in enumerate(text.splitlines(), 1):
+    for lineno, line in enumerate(lines, 1):
         stripped = line.strip()
         if stripped.startswith("```"):
             fenced = not fenced
@@ -317,12 +359,18 @@ def untagged_numbers(path: Path | str, text: str | None = None) -> list[str]:
             continue
         if not inside:
             continue
-        bare = TAG.sub(" ", line)
+        checked = line
+        if stripped.startswith("|"):
+            following = lines[lineno] if lineno < len(lines) else ""
+            if _SEPARATOR.match(stripped) or _SEPARATOR.match(following):
+                continue                                         # separator, header row
+            checked = " | ".join(_cells(line)[1:])               # not the label column
+        bare = TAG.sub(" ", checked)
         bare = re.sub(r"`[^`]*`", " ", bare)
         bare = re.sub(r"<!--.*?-->", " ", bare)
         bare = re.sub(r"\]\([^)]*\)", "]", bare)                   # link targets: figures/x_3.png
         for m in NUMBER.finditer(bare):
-            found.append(f"{path}:{lineno}: {m.group(0)!r} untagged in: {line.strip()[:120]}")
+            found.append(f"{path}:{lineno}: {m.group(0)!r} untagged in: {stripped[:120]}")
     if inside:
         raise DocDataError(f"{path}: {REGION_OPEN} never closed")
     return found

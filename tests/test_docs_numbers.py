@@ -157,3 +157,33 @@ def test_untagged_numbers_in_checked_regions(tmp_path):
     md.write_text("<!--numbers-->\nx\n", encoding="utf-8")
     with pytest.raises(docdata.DocDataError, match="never closed"):
         docdata.untagged_numbers(md)
+
+
+def test_untagged_numbers_in_tables_skip_header_and_label_column(tmp_path):
+    md = tmp_path / "e.md"
+    md.write_text("<!--numbers-->\n| time to 3 deg/s [s] | ours (5 926 s) |\n|---|---:|\n"
+                  "| ΔV eq (42) | <!--n:demo:dv:.1f-->1.0<!--/n--> m/s |\n| \\|ω\\| at 30 d | 8.5 deg/s |\n"
+                  "<!--/numbers-->\n", encoding="utf-8")
+    found = docdata.untagged_numbers(md)
+    assert len(found) == 1 and "'8.5'" in found[0] and f"{md}:5" in found[0]
+
+
+def test_studies_run_after_the_ones_they_need(tmp_path):
+    docdata.write_study("a_late", ["tools/reproduce.py"], "d", {}, 1, path=tmp_path / "a_late.json", needs=["b_first"])
+    docdata.write_study("b_first", ["tools/reproduce.py"], "d", {}, 1, path=tmp_path / "b_first.json")
+    docdata.write_study("c", ["tools/reproduce.py"], "d", {}, 1, path=tmp_path / "c.json")
+    assert list(docdata.studies(tmp_path)) == ["b_first", "a_late", "c"]
+    docdata.write_study("b_first", ["tools/reproduce.py"], "d", {}, 1, path=tmp_path / "b_first.json", needs=["a_late"])
+    with pytest.raises(docdata.DocDataError, match="circular"):
+        docdata.studies(tmp_path)
+    docdata.write_study("b_first", ["tools/reproduce.py"], "d", {}, 1, path=tmp_path / "b_first.json", needs=["zz"])
+    with pytest.raises(docdata.DocDataError, match="needs 'zz'"):
+        docdata.studies(tmp_path)
+
+
+def test_reproduce_cli_lists_and_refuses_unknown(capsys):
+    from tools import reproduce
+    assert reproduce.main(["--list"]) == 0
+    assert "short_horizons" in capsys.readouterr().out
+    assert reproduce.main(["--only", "no_such_study"]) == 2
+    assert "no study no_such_study" in capsys.readouterr().err

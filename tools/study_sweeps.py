@@ -1,10 +1,12 @@
 #!/usr/bin/env python3
-"""Study ``sweeps``: the result tables of docs/sweeps.md, re-run with the sweep commands it shows.
+"""Studies ``sweeps_*``: the result tables of docs/sweeps.md, re-run with the sweep commands it shows.
 
-    python tools/study_sweeps.py [--out docs/data/sweeps.json] [--work results/reproduce/sweeps]
+    python tools/study_sweeps.py --part {paper,optimise,rank,mc,scan} [--work results/reproduce/sweeps]
                                  [--workers 2] [--figures docs/sweeps]
 
-In order, each an ``orchestrator/sweep.py`` command on ssp/ariane4.ssp (Dask, ``--workers`` worker
+One study per part (``docs/data/sweeps_<part>.json``): ``paper`` is 7 below, ``optimise`` 1-2,
+``rank`` 3 and 5, ``scan`` 4, ``mc`` 6; rank, scan and mc read the optima from sweeps_optimise's
+data file (its ``needs``, so make reproduce runs it first).  The steps, each an ``orchestrator/sweep.py`` command on ssp/ariane4.ssp (Dask, ``--workers`` worker
 processes; one runs folder ``WORK/runs`` shared by all, so a run two commands need is made once):
 
 1. ``optimise`` over three orbits (17 778 s), popsize 6, 15 generations: the nominal optimum;
@@ -21,9 +23,9 @@ processes; one runs folder ``WORK/runs`` shared by all, so a run two commands ne
    ssp/ariane4.ssp.
 
 Reads the tables (``results.csv``, ``best.json``, ``rank.json``, the runs' ``row.json``) into
-``docs/data/sweeps.json`` (orchestrator/docdata.py) and copies the plots docs/sweeps.md shows into
-``--figures``.  Wall time: about 20 min on 2 idle cores (mostly 1, 2 and 6: ~1 000 runs of
-17 778 s).
+the data files (orchestrator/docdata.py) and copies the plots docs/sweeps.md shows into
+``--figures``.  Wall time of all five: about 30 min on 2 idle cores (mostly 1, 2 and 6: ~800 runs of
+17 778 s and 12 full runs).
 """
 from __future__ import annotations
 
@@ -120,13 +122,79 @@ def _long_rows(runs_dir, tau, stop_time=None):
     return found
 
 
+def _feasible(table):
+    """Distinct candidates that ran within eq 43 (the ones ``rank --from`` picks from)."""
+    seen = set()
+    for r in _table(table):
+        if r.get("status") == "ok" and r.get("constraints_ok") is not False and r.get("dv_per_deg_s") is not None:
+            seen.add(tuple(r[n] for n in TAU))
+    return len(seen)
+
+
+def _pct(a, b):
+    return 100 * (a / b - 1) if isinstance(a, float) and isinstance(b, float) and b else None
+
+
 def tau_key(tau):
     return ", ".join(f"{t:g}" for t in tau)
 
 
-def run(study: Study, figures: Path | None):
-    v = {}
-    s = study
+def _picks(table, n):
+    """The candidates ``rank --from TABLE --n N`` takes: N evenly along the ranking of the distinct
+    feasible ones (orchestrator/sweep/commands.py cmd_rank)."""
+    rows = [r for r in _table(table) if r.get("status") == "ok" and r.get("constraints_ok") is not False
+            and isinstance(r.get("dv_per_deg_s"), float)]
+    rows.sort(key=lambda r: r["dv_per_deg_s"])
+    seen, ok = set(), []
+    for r in rows:
+        tau = tuple(r[k] for k in TAU)
+        if tau not in seen:
+            seen.add(tau)
+            ok.append(tau)
+    return [ok[k] for k in sorted({round(k * (len(ok) - 1) / max(n - 1, 1)) for k in range(n)})]
+
+
+def _optima():
+    """The optima and picks of the study sweeps_optimise (docs/data/sweeps_optimise.json)."""
+    from orchestrator.docdata import read_study
+    v = read_study("sweeps_optimise")["values"]
+    best = {w: tuple(v[f"optimise.{w}.tau_m{i}"] for i in range(1, 6)) for w in ("nominal", "robust")}
+    picks = [tuple(float(x) for x in v[f"picks.{k}"].split(",")) for k in range(v["picks.n"])]
+    return {"best": best, "picks": picks}
+
+
+def part_paper(s, v):
+    # 7: the paper's tau_m
+    g = s.sweep("paper", "grid", "--ssp", "ssp/ariane4_paper.ssp", "--param", "controller.seed=1",
+                "--stop-time", "3000000", "--keep-csv", serial=True)
+    r = _table(g / "results.csv")[0]
+    v["paper"] = {"stop_s": r["sim_time_s"], "stop_min": r["sim_time_s"] / 60, "stop_reason": r["stop_reason"],
+                  "omega0_deg_s": r["omega0_deg_s"], "omega_final_deg_s": r["omega_final_deg_s"],
+                  "first_violation_s": r["first_violation_s"], "violated": r["violated"],
+                  "dv": r["delta_v_m_s"], "dv_combined": r["delta_v_combined_m_s"],
+                  "max_omega_c_deg_s": r["max_omega_c_deg_s"], "rho_distance": r["rho_distance"],
+                  "rho_pointing": r["rho_pointing"]}
+    csv_path = s.runs / r["run_id"] / "results.csv"
+    if csv_path.is_file():
+        from orchestrator.results_csv import read_columns
+        cols = read_columns(csv_path, ["controller.dv_sum_m_s", "controller.distance_m"])
+        t, dv, d = cols["time"], cols["controller.dv_sum_m_s"], cols["controller.distance_m"]
+        before = t <= r["sim_time_s"] - 4
+        v["paper"].update(dv_before_last4s=float(dv[before][-1]), dv_before_at_s=float(t[before][-1]),
+                          dv_last4s=r["delta_v_m_s"] - float(dv[before][-1]),
+                          distance_min_m=float(d.min()), distance_max_m=float(d.max()))
+        if r["first_violation_s"] is not None:
+            v["paper"]["dv_at_first_violation"] = float(dv[t <= r["first_violation_s"]][-1])
+    g = s.sweep("ours_same_time", "grid", "--param", "controller.seed=1", "--stop-time", f"{r['sim_time_s']:g}",
+                serial=True)
+    v["paper"]["ours_dv_same_time"] = _table(g / "results.csv")[0]["delta_v_m_s"]
+    g = s.sweep("paper_tau_vector_law", "grid", "--set", "controller.tau_m2=2000", "--set", "controller.tau_m4=2",
+                "--set", "controller.tau_m5=0.0001", "--param", "controller.seed=1", serial=True)
+    r = _table(g / "results.csv")[0]
+    v["paper_vector"] = {"stop_s": r["sim_time_s"], "stop_reason": r["stop_reason"]}
+
+
+def part_optimise(s, v):
     # 1-2: the optimisations
     nominal = s.sweep("optimise_3orbits", "optimise", "--stop-time", H3, "--popsize", "6", "--maxiter", "15")
     robust = s.sweep("optimise_3orbits_robust", "optimise", "--stop-time", H3, "--popsize", "6", "--maxiter", "12",
@@ -138,17 +206,30 @@ def run(study: Study, figures: Path | None):
         o = {"simulated": b["simulated"], "gated_out": b["gated_out"], "gate_evaluations": b["gate_evaluations"],
              "generations": b["generations"], "wall_min": s.walls[folder.name] / 60,
              "best_objective": b["best_objective"], "x0_objective": b["x0_objective"],
-             "tau": tau_key(best[name]), "feasible": sum(1 for r in _table(folder / "results.csv")
-                                                          if r.get("objective") is not None and r["objective"] < 1000)}
+             "tau": tau_key(best[name]), "feasible": _feasible(folder / "results.csv")}
         for i, t in enumerate(best[name], 1):
             o[f"tau_m{i}"] = t
         v[f"optimise.{name}"] = o
+    # the candidates rank --from would pick: six evenly along the nominal optimisation's ranking
+    v["picks"] = [list(t) for t in _picks(nominal / "results.csv", 6)]
     v["optimise.proxy_gap_pct"] = 100 * (v["optimise.nominal"]["best_objective"] / v["optimise.robust"]["best_objective"] - 1)
+    best_picks = v.pop("picks")
+    v["picks.n"] = len(best_picks)
+    for k, tau in enumerate(best_picks):
+        v[f"picks.{k}"] = ",".join(repr(float(t)) for t in tau)
+    _copy(s.work / "optimise_3orbits", "objective_vs_tau.png", "optimise_objective_vs_tau.png")
+    _copy(s.work / "optimise_3orbits_robust", "objective_vs_tau.png", "optimise_robust_objective_vs_tau.png")
+    _copy(s.work / "optimise_3orbits", "dv_vs_tau.png", "optimise_dv_vs_tau.png")
+    _copy(s.work / "optimise_3orbits", "convergence.png", "optimise_convergence.png")
+
+
+def part_rank(s, v):
+    opt = _optima()
+    best = opt["best"]
     # 3: proxy against full runs
-    rank = s.sweep("rank", "rank", "--from", str(nominal / "results.csv"), "--n", "6",
-                   "--include", ",".join(f"{t:g}" for t in OURS),
-                   "--include", ",".join(f"{t:g}" for t in best["robust"]),
-                   "--horizons", f"{H1},{H3},{H10}")
+    includes = [a for tau in [OURS, best["robust"], *opt["picks"]]
+                for a in ("--include", ",".join(f"{t:g}" for t in tau))]
+    rank = s.sweep("rank", "rank", *includes, "--horizons", f"{H1},{H3},{H10}")
     rk = json.loads((rank / "rank.json").read_text())
     named = {OURS: "ours", best["robust"]: "robust", best["nominal"]: "nominal"}
     cands, maxima = [], {"eps_r": 0.0, "pointing": 0.0, "omega_c": 0.0}
@@ -185,17 +266,9 @@ def run(study: Study, figures: Path | None):
             st = rk["spearman"][f"{k}@{hz}"]
             v[f"rank.spearman.{k}.{hz}"] = {"rho": st["spearman"], "p": st["p"]}
     v["rank.robust_vs_nominal_full_pct"] = 100 * abs(cands[1]["dv"] / cands[2]["dv"] - 1)
-    # 4: the tau_m3 scan at the nominal optimum's other times
-    others = [a for n, t in zip(TAU, best["nominal"]) if n != "controller.tau_m3" for a in ("--set", f"{n}={t!r}")]
-    for hz, label in ((H3, "tau_m3_3orbits"), (H10, "tau_m3_10orbits")):
-        g = s.sweep(label, "grid", *others, "--param", "controller.tau_m3=lin:700:1000:13", "--stop-time", hz)
-        rows = sorted(_table(g / "results.csv"), key=lambda r: r["controller.tau_m3"])
-        jumps = [(rows[i + 1]["dv_per_deg_s"] / rows[i]["dv_per_deg_s"], i) for i in range(len(rows) - 1)]
-        _, i = max(jumps)
-        v[f"scan.{hz}"] = {"jump_from_tau_m3": rows[i]["controller.tau_m3"], "jump_to_tau_m3": rows[i + 1]["controller.tau_m3"],
-                           "jump_from": rows[i]["dv_per_deg_s"], "jump_to": rows[i + 1]["dv_per_deg_s"]}
-        for r in rows:
-            v[f"scan.{hz}.at_{r['controller.tau_m3']:g}"] = r["dv_per_deg_s"]
+    for i in (1, 2):
+        for k in ("dv", "dv_combined", "time_s"):
+            v[f"rank.c{i}.{k}_vs_ours_pct"] = _pct(cands[i][k], cands[0][k])
     # 5: where the saving comes from (full runs, rows every 60 s)
     tm3_r = best["robust"][2]
     for who, tau in (("ours", OURS), ("robust", best["robust"])):
@@ -207,6 +280,16 @@ def run(study: Study, figures: Path | None):
             v[f"saving.{who}.{key}"] = r["delta_v_m_s"]
     v["saving.ours.700"] = cands[0]["dv"]
     v["saving.robust_tau_m3"] = tm3_r
+    for who in ("ours", "robust"):
+        for key in ("760", "opt"):
+            v[f"saving.{who}.{key}_pct"] = _pct(v.get(f"saving.{who}.{key}"), cands[0]["dv"])
+    v["saving.loop_times_pct"] = _pct(v.get("saving.ours.opt"), cands[0]["dv"]) - _pct(v.get("saving.robust.opt"), cands[0]["dv"])
+    v["saving.m3_760_share_pct"] = 100 * v["saving.ours.760_pct"] / v["saving.ours.opt_pct"]
+    _copy(s.work / "rank", "proxy_vs_long.png", "proxy_vs_long.png")
+
+
+def part_mc(s, v):
+    best = _optima()["best"]
     # 6: Monte-Carlo
     for disp, extra in (("seeds", []), ("dispersed", DISPERSION)):
         for who, tau in (("ours", None), ("nominal", best["nominal"]), ("robust", best["robust"])):
@@ -229,69 +312,71 @@ def run(study: Study, figures: Path | None):
                     o0 = max(ok, key=lambda r: r["controller.delay_s"])
                     m["failed_min_delay_rho"], m["ok_max_delay_rho"] = f0["rho_distance"], o0["rho_distance"]
             v[f"mc.{disp}.{who}"] = m
+    means = [v[f"mc.seeds.{w}"]["dv"]["mean"] for w in ("ours", "nominal", "robust")]
+    sds = [v[f"mc.seeds.{w}"]["dv"]["sd"] for w in ("ours", "nominal", "robust")]
+    diffs = [abs(a - b) for i, a in enumerate(means) for b in means[i + 1:]]
+    v["mc.seeds.diff_over_sd_min"] = min(diffs) / max(sds)
+    v["mc.seeds.diff_over_sd_max"] = max(diffs) / min(sds)
     v["mc.seeds.all_within_eq43"] = all(v[f"mc.seeds.{w}"]["within_eq43"] == 50 for w in ("ours", "nominal", "robust"))
-    # 7: the paper's tau_m
-    g = s.sweep("paper", "grid", "--ssp", "ssp/ariane4_paper.ssp", "--param", "controller.seed=1",
-                "--stop-time", "3000000", "--keep-csv", serial=True)
-    r = _table(g / "results.csv")[0]
-    v["paper"] = {"stop_s": r["sim_time_s"], "stop_min": r["sim_time_s"] / 60, "stop_reason": r["stop_reason"],
-                  "omega0_deg_s": r["omega0_deg_s"], "omega_final_deg_s": r["omega_final_deg_s"],
-                  "first_violation_s": r["first_violation_s"], "violated": r["violated"],
-                  "dv": r["delta_v_m_s"], "dv_combined": r["delta_v_combined_m_s"],
-                  "max_omega_c_deg_s": r["max_omega_c_deg_s"], "rho_distance": r["rho_distance"],
-                  "rho_pointing": r["rho_pointing"]}
-    csv_path = s.runs / r["run_id"] / "results.csv"
-    if csv_path.is_file():
-        from orchestrator.results_csv import read_columns
-        cols = read_columns(csv_path, ["controller.dv_sum_m_s", "controller.distance_m"])
-        t, dv, d = cols["time"], cols["controller.dv_sum_m_s"], cols["controller.distance_m"]
-        before = t <= r["sim_time_s"] - 4
-        v["paper"].update(dv_before_last4s=float(dv[before][-1]), dv_before_at_s=float(t[before][-1]),
-                          dv_last4s=r["delta_v_m_s"] - float(dv[before][-1]),
-                          distance_min_m=float(d.min()), distance_max_m=float(d.max()))
-        if r["first_violation_s"] is not None:
-            v["paper"]["dv_at_first_violation"] = float(dv[t <= r["first_violation_s"]][-1])
-    g = s.sweep("ours_same_time", "grid", "--param", "controller.seed=1", "--stop-time", f"{r['sim_time_s']:g}",
-                serial=True)
-    v["paper"]["ours_dv_same_time"] = _table(g / "results.csv")[0]["delta_v_m_s"]
-    g = s.sweep("paper_tau_vector_law", "grid", "--set", "controller.tau_m2=2000", "--set", "controller.tau_m4=2",
-                "--set", "controller.tau_m5=0.0001", "--param", "controller.seed=1", serial=True)
-    r = _table(g / "results.csv")[0]
-    v["paper_vector"] = {"stop_s": r["sim_time_s"], "stop_reason": r["stop_reason"]}
-    v["walls_s"] = {k: round(w, 1) for k, w in s.walls.items()}
-    if figures is not None:
-        _figures(s, figures, nominal, robust, rank)
-    return v
+    s.sweep("plot_mc_seeds", "plot", *[str(s.work / f"mc_seeds_{w}" / "results.csv") for w in ("ours", "nominal", "robust")],
+            "--histograms")
+    s.sweep("plot_mc_dispersed", "plot", *[str(s.work / f"mc_dispersed_{w}" / "results.csv")
+                                           for w in ("ours", "nominal", "robust")], "--histograms")
+    _copy(s.work / "plot_mc_seeds", "histograms_compared.png", "mc_seeds.png")
+    _copy(s.work / "plot_mc_dispersed", "histograms_compared.png", "mc_dispersed.png")
+    _copy(s.work / "mc_dispersed_nominal", "dv_vs_params.png", "mc_best_dispersed_vs_params.png")
 
 
-def _figures(s, figures, nominal, robust, rank):
-    figures.mkdir(parents=True, exist_ok=True)
-    s.sweep("plot_mc_seeds", "plot", str(s.work / "mc_seeds_ours" / "results.csv"),
-            str(s.work / "mc_seeds_nominal" / "results.csv"), str(s.work / "mc_seeds_robust" / "results.csv"),
-            "--histograms")
-    s.sweep("plot_mc_dispersed", "plot", str(s.work / "mc_dispersed_ours" / "results.csv"),
-            str(s.work / "mc_dispersed_nominal" / "results.csv"), str(s.work / "mc_dispersed_robust" / "results.csv"),
-            "--histograms")
-    copies = {nominal / "objective_vs_tau.png": "optimise_objective_vs_tau.png",
-              robust / "objective_vs_tau.png": "optimise_robust_objective_vs_tau.png",
-              nominal / "dv_vs_tau.png": "optimise_dv_vs_tau.png",
-              nominal / "convergence.png": "optimise_convergence.png",
-              rank / "proxy_vs_long.png": "proxy_vs_long.png",
-              s.work / "tau_m3_3orbits" / "dv_vs_params.png": "tau_m3_transition_3orbits.png",
-              s.work / "tau_m3_10orbits" / "dv_vs_params.png": "tau_m3_transition_10orbits.png",
-              s.work / "plot_mc_seeds" / "histograms_compared.png": "mc_seeds.png",
-              s.work / "plot_mc_dispersed" / "histograms_compared.png": "mc_dispersed.png",
-              s.work / "mc_dispersed_nominal" / "dv_vs_params.png": "mc_best_dispersed_vs_params.png"}
-    for src, name in copies.items():
-        if src.is_file():
-            shutil.copyfile(src, figures / name)
-        else:
-            print(f"sweeps: no {src} (figure {name} kept)", flush=True)
+def part_scan(s, v):
+    best = _optima()["best"]
+    # 4: the tau_m3 scan at the nominal optimum's other times
+    others = [a for n, t in zip(TAU, best["nominal"]) if n != "controller.tau_m3" for a in ("--set", f"{n}={t!r}")]
+    for hz, label in ((H3, "tau_m3_3orbits"), (H10, "tau_m3_10orbits")):
+        g = s.sweep(label, "grid", *others, "--param", "controller.tau_m3=lin:700:1000:13", "--stop-time", hz)
+        rows = sorted(_table(g / "results.csv"), key=lambda r: r["controller.tau_m3"])
+        jumps = [(rows[i + 1]["dv_per_deg_s"] / rows[i]["dv_per_deg_s"], i) for i in range(len(rows) - 1)]
+        _, i = max(jumps)
+        v[f"scan.{hz}"] = {"jump_from_tau_m3": rows[i]["controller.tau_m3"], "jump_to_tau_m3": rows[i + 1]["controller.tau_m3"],
+                           "jump_from": rows[i]["dv_per_deg_s"], "jump_to": rows[i + 1]["dv_per_deg_s"],
+                           "omega_reduction_before": rows[i]["omega_reduction_deg_s"],
+                           "omega_reduction_after": rows[i + 1]["omega_reduction_deg_s"]}
+        for r in rows:
+            v[f"scan.{hz}.at_{r['controller.tau_m3']:g}"] = r["dv_per_deg_s"]
+    _copy(s.work / "tau_m3_3orbits", "dv_vs_params.png", "tau_m3_transition_3orbits.png")
+    _copy(s.work / "tau_m3_10orbits", "dv_vs_params.png", "tau_m3_transition_10orbits.png")
+
+
+FIGURES = None
+
+
+def _copy(folder, name, as_name):
+    if FIGURES is None:
+        return
+    src = folder / name
+    if src.is_file():
+        FIGURES.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src, FIGURES / as_name)
+    else:
+        print(f"sweeps: no {src} (figure {as_name} kept)", flush=True)
+
+
+PARTS = {"paper": (part_paper, "the paper's tau_m on ariane4_paper and with our vector law (3 runs, ~30 s)", []),
+         "optimise": (part_optimise, "the two differential-evolution optimisations of tau_m1..5 over three orbits "
+                      "(~480 runs of 17 778 s; ~15 min on 2 idle cores)", []),
+         "rank": (part_rank, "proxy (1, 3, 10 orbits) against full runs for 8 candidates, and 4 more full runs "
+                  "(where the saving comes from); ~8 min on 2 idle cores", ["sweeps_optimise"]),
+         "mc": (part_mc, "Monte-Carlo: 50 seeds and 50 dispersed runs over three orbits for ours and both optima "
+                "(300 runs; ~5 min on 2 idle cores)", ["sweeps_optimise"]),
+         "scan": (part_scan, "tau_m3 scans at the nominal optimum's other times over 3 and 10 orbits (26 runs, "
+                  "~1 min)", ["sweeps_optimise"])}
 
 
 def main(argv=None):
+    global FIGURES
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", default=str(REPO / "docs" / "data" / "sweeps.json"))
+    ap.add_argument("--part", required=True, choices=list(PARTS),
+                    help="which study: sweeps_<part> (optimise first: the others read its optima)")
+    ap.add_argument("--out", default=None, help="the data file (default docs/data/sweeps_<part>.json)")
     ap.add_argument("--work", default=str(REPO / "results" / "reproduce" / "sweeps"),
                     help="sweep tables and the shared runs folder (default results/reproduce/sweeps)")
     ap.add_argument("--workers", type=int, default=2, help="Dask workers (default 2)")
@@ -300,16 +385,23 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.workers < 1:
         ap.error("--workers must be >= 1")
+    FIGURES = Path(args.figures) if args.figures else None
     t0 = time.perf_counter()
     work = Path(args.work)
     work.mkdir(parents=True, exist_ok=True)
-    vals = run(Study(work, args.workers), Path(args.figures) if args.figures else None)
+    study = Study(work, args.workers)
+    func, desc, needs = PARTS[args.part]
+    name = f"sweeps_{args.part}"
+    values = {}
+    try:
+        func(study, values)
+    except Exception as exc:                # a failed sweep: say which, keep the old data file
+        raise SystemExit(f"{name}: {type(exc).__name__}: {exc}") from exc
+    values["walls_s"] = {k: round(w, 1) for k, w in study.walls.items()}
     wall = time.perf_counter() - t0
-    out = write_study("sweeps", ["tools/study_sweeps.py"],
-                      "the Ariane-4 optimisations, proxy-vs-full ranking, tau_m3 scans, Monte-Carlo spread and "
-                      "the paper's tau_m of docs/sweeps.md (~1 000 runs; ~20 min on 2 idle cores)",
-                      vals, wall, path=Path(args.out))
-    print(f"sweeps: wrote {out} in {wall:.1f} s")
+    out = write_study(name, ["tools/study_sweeps.py", "--part", args.part], desc, values, wall,
+                      path=Path(args.out) if args.out else None, needs=needs)
+    print(f"{name}: wrote {out} in {wall:.1f} s")
     return 0
 
 
