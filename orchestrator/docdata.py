@@ -257,12 +257,19 @@ def _parse_head(head, where):
 
 
 def tags(path: Path | str, text: str | None = None) -> list[Tag]:
-    """Every tag of a markdown file, in order; a malformed one raises DocDataError naming its line."""
+    """Every tag of a markdown file, in order; a malformed one raises DocDataError naming its line.
+    Tags in code (indented or fenced blocks, `inline code`) are examples of the syntax and skipped."""
     path = Path(path)
     text = path.read_text(encoding="utf-8") if text is None else text
-    found = []
-    for lineno, line in enumerate(text.splitlines(), 1):
+    found, fenced = [], False
+    for lineno, raw in enumerate(text.splitlines(), 1):
         where = f"{path}:{lineno}"
+        if raw.strip().startswith("```"):
+            fenced = not fenced
+            continue
+        if fenced or raw.startswith(("    ", "\t")):      # code blocks show the syntax: not tags
+            continue
+        line = re.sub(r"`[^`]*`", lambda m: " " * len(m.group(0)), raw)   # nor does inline code
         complete = list(TAG.finditer(line))
         if len(list(OPEN.finditer(line))) != len(complete) or line.count(CLOSE) != len(complete):
             raise DocDataError(f"{where}: unbalanced tag (each <!--n:STUDY:KEY:FMT--> needs its "
@@ -271,7 +278,7 @@ def tags(path: Path | str, text: str | None = None) -> list[Tag]:
             if "<!--" in m.group("text"):
                 raise DocDataError(f"{where}: a tag's TEXT holds another comment/tag")
             study, key, fmt = _parse_head(m.group("head"), where)
-            found.append(Tag(path, lineno, study, key, fmt, m.group("text"), m.span()))
+            found.append(Tag(path, lineno, study, key, fmt, raw[m.start("text"):m.end("text")], m.span()))
     return found
 
 
@@ -287,7 +294,7 @@ def _value(tag, records):
 
 def rewrite(path: Path | str, records: dict) -> tuple[int, list[str]]:
     """Re-write the TEXT of every tag of ``path`` from ``records`` (name -> study record).
-    Returns (tags changed, problems); the file is written only if something changed and no tag failed."""
+    Returns (tags changed, problems); a tag that fails keeps its TEXT, the others are written."""
     path = Path(path)
     original = path.read_text(encoding="utf-8")
     problems, changed = [], 0
@@ -315,9 +322,9 @@ def rewrite(path: Path | str, records: dict) -> tuple[int, list[str]]:
                 start, end = tag.span
                 line = f"{line[:start]}<!--n:{tag.study}:{tag.key}:{tag.fmt}-->{new}{CLOSE}{line[end:]}"
         lines[lineno - 1] = line
-    if changed and not problems:
+    if changed:
         path.write_text("\n".join(lines), encoding="utf-8")
-    return (changed if not problems else 0), problems
+    return changed, problems
 
 
 def _cells(line):

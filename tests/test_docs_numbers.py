@@ -187,3 +187,10 @@ def test_reproduce_cli_lists_and_refuses_unknown(capsys):
     assert "short_horizons" in capsys.readouterr().out
     assert reproduce.main(["--only", "no_such_study"]) == 2
     assert "no study no_such_study" in capsys.readouterr().err
+
+
+def test_tags_in_code_are_examples(tmp_path):
+    md = tmp_path / "f.md"
+    md.write_text("`<!--n:demo:dv:.2f-->x<!--/n-->` and\n    <!--n:STUDY:KEY:FMT-->TEXT<!--/n-->\n```\n<!--n:x\n```\n"
+                  "real <!--n:demo:dv:.2f-->1<!--/n-->\n", encoding="utf-8")
+    assert [(t.line, t.text) for t in docdata.tags(md)] == [(6, "1")]
