@@ -54,7 +54,7 @@ CLOSE = "<!--/n-->"
 TAG = re.compile(r"<!--n:(?P<head>[^\n]*?)-->(?P<text>[^\n]*?)<!--/n-->")
 REGION_OPEN, REGION_CLOSE = "<!--numbers-->", "<!--/numbers-->"
 # a number as a reader sees one: 26.92, -3, 1.5e-3, 2,400, 0.5 % ... (not inside a word: Fig9, tau_m3)
-NUMBER = re.compile(r"(?<![\w.\-+−/^])[-+−]?\d[\d,]*(?:\.\d+)?(?:[eE][-+]?\d+)?(?![\w])")
+NUMBER = re.compile(r"(?<![\w.\-+−/^])[-+−]?\d(?:[\d,]*\d)?(?:\.\d+)?(?:[eE][-+]?\d+)?(?![\w])")
 
 
 class DocDataError(ValueError):
