@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Studies ``sweeps_*``: the result tables of docs/sweeps.md, re-run with the sweep commands it shows.
 
-    python tools/study_sweeps.py --part {paper,optimise,rank,mc,scan} [--work results/reproduce/sweeps]
+    python tools/study_sweeps.py --part {paper,optimise,rank,scan,mc_seeds,mc_dispersed,mc} [--work results/reproduce/sweeps]
                                  [--workers 2] [--figures docs/sweeps]
 
 One study per part (``docs/data/sweeps_<part>.json``): ``paper`` is 7 below, ``optimise`` 1-2,
@@ -288,10 +288,12 @@ def part_rank(s, v):
     _copy(s.work / "rank", "proxy_vs_long.png", "proxy_vs_long.png")
 
 
-def part_mc(s, v):
+def part_mc(s, v, kinds=("seeds", "dispersed")):
     best = _optima()["best"]
     # 6: Monte-Carlo
     for disp, extra in (("seeds", []), ("dispersed", DISPERSION)):
+        if disp not in kinds:
+            continue
         for who, tau in (("ours", None), ("nominal", best["nominal"]), ("robust", best["robust"])):
             label = f"mc_{disp}_{who}"
             g = s.sweep(label, "montecarlo", "--n", "50", "--stop-time", H3, "--param", "controller.seed=seq:1",
@@ -312,19 +314,19 @@ def part_mc(s, v):
                     o0 = max(ok, key=lambda r: r["controller.delay_s"])
                     m["failed_min_delay_rho"], m["ok_max_delay_rho"] = f0["rho_distance"], o0["rho_distance"]
             v[f"mc.{disp}.{who}"] = m
-    means = [v[f"mc.seeds.{w}"]["dv"]["mean"] for w in ("ours", "nominal", "robust")]
-    sds = [v[f"mc.seeds.{w}"]["dv"]["sd"] for w in ("ours", "nominal", "robust")]
-    diffs = [abs(a - b) for i, a in enumerate(means) for b in means[i + 1:]]
-    v["mc.seeds.diff_over_sd_min"] = min(diffs) / max(sds)
-    v["mc.seeds.diff_over_sd_max"] = max(diffs) / min(sds)
-    v["mc.seeds.all_within_eq43"] = all(v[f"mc.seeds.{w}"]["within_eq43"] == 50 for w in ("ours", "nominal", "robust"))
-    s.sweep("plot_mc_seeds", "plot", *[str(s.work / f"mc_seeds_{w}" / "results.csv") for w in ("ours", "nominal", "robust")],
-            "--histograms")
-    s.sweep("plot_mc_dispersed", "plot", *[str(s.work / f"mc_dispersed_{w}" / "results.csv")
-                                           for w in ("ours", "nominal", "robust")], "--histograms")
-    _copy(s.work / "plot_mc_seeds", "histograms_compared.png", "mc_seeds.png")
-    _copy(s.work / "plot_mc_dispersed", "histograms_compared.png", "mc_dispersed.png")
-    _copy(s.work / "mc_dispersed_nominal", "dv_vs_params.png", "mc_best_dispersed_vs_params.png")
+    if "seeds" in kinds:
+        means = [v[f"mc.seeds.{w}"]["dv"]["mean"] for w in ("ours", "nominal", "robust")]
+        sds = [v[f"mc.seeds.{w}"]["dv"]["sd"] for w in ("ours", "nominal", "robust")]
+        diffs = [abs(a - b) for i, a in enumerate(means) for b in means[i + 1:]]
+        v["mc.seeds.diff_over_sd_min"] = min(diffs) / max(sds)
+        v["mc.seeds.diff_over_sd_max"] = max(diffs) / min(sds)
+        v["mc.seeds.all_within_eq43"] = all(v[f"mc.seeds.{w}"]["within_eq43"] == 50 for w in ("ours", "nominal", "robust"))
+    for disp in kinds:
+        s.sweep(f"plot_mc_{disp}", "plot", *[str(s.work / f"mc_{disp}_{w}" / "results.csv")
+                                             for w in ("ours", "nominal", "robust")], "--histograms")
+        _copy(s.work / f"plot_mc_{disp}", "histograms_compared.png", f"mc_{disp}.png")
+    if "dispersed" in kinds:
+        _copy(s.work / "mc_dispersed_nominal", "dv_vs_params.png", "mc_best_dispersed_vs_params.png")
 
 
 def part_scan(s, v):
@@ -365,8 +367,11 @@ PARTS = {"paper": (part_paper, "the paper's tau_m on ariane4_paper and with our 
                       "(~480 runs of 17 778 s; ~15 min on 2 idle cores)", []),
          "rank": (part_rank, "proxy (1, 3, 10 orbits) against full runs for 8 candidates, and 4 more full runs "
                   "(where the saving comes from); ~8 min on 2 idle cores", ["sweeps_optimise"]),
-         "mc": (part_mc, "Monte-Carlo: 50 seeds and 50 dispersed runs over three orbits for ours and both optima "
-                "(300 runs; ~5 min on 2 idle cores)", ["sweeps_optimise"]),
+         "mc_seeds": (lambda s, v: part_mc(s, v, ("seeds",)), "Monte-Carlo: 50 inaccuracy seeds over three orbits "
+                      "for ours and both optima (150 runs; ~3 min on 2 idle cores)", ["sweeps_optimise"]),
+         "mc_dispersed": (lambda s, v: part_mc(s, v, ("dispersed",)), "Monte-Carlo: 50 runs with seed, delay, chi_cm "
+                          "and omega_0 dispersed, three orbits, ours and both optima (150 runs; ~3 min on 2 idle "
+                          "cores)", ["sweeps_optimise"]),
          "scan": (part_scan, "tau_m3 scans at the nominal optimum's other times over 3 and 10 orbits (26 runs, "
                   "~1 min)", ["sweeps_optimise"])}
 
@@ -374,8 +379,9 @@ PARTS = {"paper": (part_paper, "the paper's tau_m on ariane4_paper and with our 
 def main(argv=None):
     global FIGURES
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--part", required=True, choices=list(PARTS),
-                    help="which study: sweeps_<part> (optimise first: the others read its optima)")
+    ap.add_argument("--part", required=True, choices=[*PARTS, "mc"],
+                    help="which study: sweeps_<part> (optimise first: the others read its optima; "
+                         "mc = mc_seeds then mc_dispersed)")
     ap.add_argument("--out", default=None, help="the data file (default docs/data/sweeps_<part>.json)")
     ap.add_argument("--work", default=str(REPO / "results" / "reproduce" / "sweeps"),
                     help="sweep tables and the shared runs folder (default results/reproduce/sweeps)")
@@ -386,6 +392,10 @@ def main(argv=None):
     if args.workers < 1:
         ap.error("--workers must be >= 1")
     FIGURES = Path(args.figures) if args.figures else None
+    if args.part == "mc":
+        for part in ("mc_seeds", "mc_dispersed"):
+            main([a if a != "mc" else part for a in (argv if argv is not None else sys.argv[1:])])
+        return 0
     t0 = time.perf_counter()
     work = Path(args.work)
     work.mkdir(parents=True, exist_ok=True)
