@@ -344,8 +344,11 @@ def part_scan(s, v):
                            "omega_reduction_after": rows[i + 1]["omega_reduction_deg_s"]}
         for r in rows:
             v[f"scan.{hz}.at_{r['controller.tau_m3']:g}"] = r["dv_per_deg_s"]
-    _copy(s.work / "tau_m3_3orbits", "dv_vs_params.png", "tau_m3_transition_3orbits.png")
-    _copy(s.work / "tau_m3_10orbits", "dv_vs_params.png", "tau_m3_transition_10orbits.png")
+    t = best["nominal"]
+    for label, orbits in (("tau_m3_3orbits", 3), ("tau_m3_10orbits", 10)):
+        s.sweep(f"plot_{label}", "plot", str(s.work / label / "results.csv"), "--y", "dv_per_deg_s", "--title",
+                f"tau_m3 scan at ({t[0]:g}, {t[1]:g}, -, {t[3]:g}, {t[4]:g}) s, {orbits} orbits")
+        _copy(s.work / f"plot_{label}", "dv_per_deg_s_vs_params.png", f"tau_m3_transition_{orbits}orbits.png")
 
 
 FIGURES = None
