@@ -5,7 +5,8 @@ re-written by ``make reproduce``).
 The horizons: 2 days of ariane4 and ariane5, 1 day of envisat, 3 000 s of ariane4_paper, 200 s
 of sphere2d; compared: positions, velocities, attitudes and rates of the bodies, the accumulated
 Delta-V and the distance at the horizon, relative tolerance ``RTOL`` = 1e-6 (a vector against its
-norm; the reason for the value is at ``RTOL`` in the study).  A physics change that moves a number
+norm; the reason for the value, and why it holds on one platform only, is at ``RTOL`` in the
+study).  A physics change that moves a number
 of docs/ moves these states: the test fails until ``make reproduce`` re-runs the studies behind
 the docs (and this file).  Cost: ~15 s of CPU, two runs at a time.
 """
@@ -24,7 +25,9 @@ from tools import study_short_horizons as sh  # noqa: E402
 
 MESSAGE = ("the short-horizon checkpoints moved: a change of the physics or of a case moves the "
            "numbers of docs/ too; if the change is meant, run `make reproduce` (re-runs every study "
-           "and rewrites docs/data/ and the tagged numbers), then commit docs/")
+           "and rewrites docs/data/ and the tagged numbers), then commit docs/. With no change of the "
+           "physics, this machine's C library differs from the one that wrote the checkpoints "
+           "(the tumbling amplifies one last-place difference, docs/reproduce.md): run make reproduce here")
 
 
 @pytest.fixture(scope="module")

@@ -38,13 +38,17 @@ SCALARS = ["controller.dv_sum_m_s", "controller.dv_combined_m_s", "controller.di
            "target.omega_norm_deg_s"]
 SUMMARY = ["delta_v_m_s", "delta_v_combined_m_s", "omega_target_final_deg_s", "steps"]
 
-#: Relative tolerance of the comparison (of a vector: against its norm).  Same machine, same build:
-#: the runs are deterministic and the compiled and Python cores bit-identical, so the values repeat
-#: exactly.  Across machines the C library's sin/cos/exp/atan2 may differ in the last place; a
-#: tumbling body amplifies such a difference, but over these horizons it stays many orders below
-#: 1e-6 (the last-place rounding change of issue 17 moved the 19-day ariane4 Delta-V by 8e-4, i.e.
-#: ~1e-5 over 2 days if it grew linearly).  A physics change that moves a published number (4
-#: digits) moves these states by far more than 1e-6.
+#: Relative tolerance of the comparison (of a vector: against its norm).  On one platform the runs
+#: are deterministic and the compiled and Python cores bit-identical, so the values repeat exactly
+#: and 1e-6 only leaves room for nothing but a real change.  Across platforms it is NOT portable:
+#: the tumbling amplifies a last-place difference enormously.  Measured on 2026-12-24: changing the
+#: initial omega_x of the target by one ulp (0.10122909661567112 -> ...113 rad/s) moves, after
+#: 2 days, ariane4's chaser rates by 1.8e-2, its target attitude by 6e-6 and Delta-V by 5e-6, and
+#: ariane5's target attitude and rates by O(1) (a spin near the intermediate axis), its |omega| by
+#: 3.6e-2 and Delta-V by 7e-4; positions and velocities by < 2e-8.  So a C library whose sin/cos/
+#: exp/atan2 differ in one last place from the one that wrote the checkpoints fails this test with
+#: no change of the physics: re-write the checkpoints there (make reproduce).  Any change of the
+#: physics (which changes every step by far more than one ulp) fails it too.
 RTOL = 1e-6
 
 
