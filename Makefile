@@ -88,6 +88,7 @@ validate: ssp
 # -> docs/data/sensors.json (tools/sensor_study.py; docs/sensors.md)
 sensors: ssp
 	$(PY) tools/sensor_study.py
+
 # Re-run every study behind a number in docs/ (docs/data/*.json) and rewrite the tagged numbers
 # (tools/reproduce.py, docs/reproduce.md); `make reproduce ARGS='--only cases'`, ARGS=--no-run
 .PHONY: reproduce
