@@ -1173,12 +1173,7 @@ class Controller:
     def _step_reference(self, t: float, h: float, sensed: Sensed) -> StepOutput:
         """:meth:`step` in Python: the reference the compiled step follows operation for
         operation (csrc/_ccontroller.c, ``controller_step``)."""
-        if not (isfinite(t) and isfinite(h) and h > 0.0):
-            raise ValueError(f"h must be > 0 s and t, h finite, got t={t!r}, h={h!r}")
-        t_next = self._t_next
-        # (t < t_next first: t >= t_next passes the slack test too, without computing it)
-        if t_next is not None and t < t_next and t < t_next - 1e-9 * max(1.0, abs(t)):
-            raise ValueError(f"t must be >= {t_next} s (end of the previous step), got {t}")
+        self._check_time(t, h)
         _check_sensed(sensed)
         p = self.params
         d = p.desired_distance_m
@@ -1198,17 +1193,8 @@ class Controller:
         else:
             issued = inaccurate_maneuvers(nominal, chi)
         # 3.-4. hold and delay (eq 47): the executed maneuvers over [t, t + h] and eq (42)
-        line = self._delay
-        line.push(t, issued[0] + issued[1] + issued[2])
-        t1 = t + h
-        pieces = line.pieces(t, t1)
-        line.release(t1)
-        executed = hold_average(pieces, h)
-        dv_printed, dv_combined = delta_v(pieces, p.mass_kg, p.d_th_m)
-        self._dv_printed += dv_printed
-        self._dv_combined += dv_combined
-        self._t_next = t1
-        self._n_steps += 1
+        self._delay.push(t, issued[0] + issued[1] + issued[2])
+        executed = self._execute(t, h)
         (_, _, _, eps_r, eps_r_dot, eps_theta, eps_theta_dot, psi, eps_a, eps_a_dot_N, omega_c,
          _, _) = err
         f1, f2, tq = nominal
@@ -1259,11 +1245,23 @@ class Controller:
     def _hold_reference(self, t: float, h: float) -> tuple[tuple[float, ...], float, float]:
         """:meth:`hold` in Python: (executed 9 floats, Delta-V sums) with the state advanced;
         the reference the compiled ``hold`` follows operation for operation."""
+        self._check_time(t, h)
+        executed = self._execute(t, h)
+        return executed, self._dv_printed, self._dv_combined
+
+    def _check_time(self, t: float, h: float) -> None:
+        """A step [t, t + h] must start where the previous one ended (1e-9 relative slack)."""
         if not (isfinite(t) and isfinite(h) and h > 0.0):
             raise ValueError(f"h must be > 0 s and t, h finite, got t={t!r}, h={h!r}")
         t_next = self._t_next
+        # (t < t_next first: t >= t_next passes the slack test too, without computing it)
         if t_next is not None and t < t_next and t < t_next - 1e-9 * max(1.0, abs(t)):
             raise ValueError(f"t must be >= {t_next} s (end of the previous step), got {t}")
+
+    def _execute(self, t: float, h: float) -> tuple[float, ...]:
+        """Steps 3-4 of :meth:`step` and all of :meth:`hold`: the delay line's commands executed
+        over [t, t + h] (eq 47, held), their Delta-V (eq 42) added to the sums, the step
+        committed; returns the executed 9 floats."""
         p = self.params
         line = self._delay
         t1 = t + h
@@ -1275,7 +1273,7 @@ class Controller:
         self._dv_combined += dv_combined
         self._t_next = t1
         self._n_steps += 1
-        return executed, self._dv_printed, self._dv_combined
+        return executed
 
     @property
     def last_output(self) -> StepOutput | None:

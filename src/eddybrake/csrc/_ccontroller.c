@@ -540,6 +540,28 @@ static inline int set_item(PyObject *out, Py_ssize_t i, PyObject *value)
     return 1;
 }
 
+/* Controller._check_time: a step [t, t + h] starts where the previous one ended (1e-9 slack). */
+static int step_time_ok(const ControllerObject *self, double t, double h)
+{
+    if (!(isfinite(t) && isfinite(h) && h > 0.0)) return 0;
+    /* (t < t_next first: t >= t_next passes the slack test too, without computing it) */
+    if (self->has_t_next && t < self->t_next && t < self->t_next - 1e-9 * fmax(1.0, fabs(t))) return 0;
+    return 1;
+}
+
+/* The end of Controller._execute: the executed commands released, the Delta-V sums and the
+ * step committed (step and hold). */
+static void commit_step(ControllerObject *self, double t1, double dv_printed, double dv_combined)
+{
+    delay_release(&self->line, t1);
+    self->dv_printed = dv_printed;
+    self->dv_combined = dv_combined;
+    self->has_t_next = 1;
+    self->t_next = t1;
+    self->n_steps++;
+    self->status = ST_OK;
+}
+
 /* Controller._step_reference.  Returns a new StepOutput, Py_None (status != 0, nothing
  * changed) or NULL (a Python error: argument types, the random callable, memory). */
 static PyObject *Controller_step(ControllerObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -555,11 +577,7 @@ static PyObject *Controller_step(ControllerObject *self, PyObject *const *args, 
     int status = ST_OK;
 
     if (!exact_float(t_obj, &t) || !exact_float(h_obj, &h)) { status = ST_INPUT; goto rejected; }
-    if (!(isfinite(t) && isfinite(h) && h > 0.0)) { status = ST_TIME; goto rejected; }
-    if (self->has_t_next && t < self->t_next && t < self->t_next - 1e-9 * fmax(1.0, fabs(t))) {
-        status = ST_TIME;
-        goto rejected;
-    }
+    if (!step_time_ok(self, t, h)) { status = ST_TIME; goto rejected; }
     status = sensed_from(args[2], &s);
     if (status) goto rejected;
 
@@ -653,13 +671,7 @@ static PyObject *Controller_step(ControllerObject *self, PyObject *const *args, 
 
     /* commit */
     *line = pushed;
-    delay_release(line, t1);
-    self->dv_printed = dv_printed;
-    self->dv_combined = dv_combined;
-    self->has_t_next = 1;
-    self->t_next = t1;
-    self->n_steps++;
-    self->status = ST_OK;
+    commit_step(self, t1, dv_printed, dv_combined);
     return out;
 
 rejected:
@@ -680,11 +692,7 @@ static PyObject *Controller_hold(ControllerObject *self, PyObject *const *args, 
     double t, h;
     int status = ST_OK;
     if (!exact_float(args[0], &t) || !exact_float(args[1], &h)) { status = ST_INPUT; goto rejected; }
-    if (!(isfinite(t) && isfinite(h) && h > 0.0)) { status = ST_TIME; goto rejected; }
-    if (self->has_t_next && t < self->t_next && t < self->t_next - 1e-9 * fmax(1.0, fabs(t))) {
-        status = ST_TIME;
-        goto rejected;
-    }
+    if (!step_time_ok(self, t, h)) { status = ST_TIME; goto rejected; }
     delay_line *line = &self->line;
     double t1 = t + h;
     if (!scratch_reserve(self, line->n + 1)) return NULL;
@@ -703,13 +711,7 @@ static PyObject *Controller_hold(ControllerObject *self, PyObject *const *args, 
     if (out == NULL) return NULL;
 
     /* commit */
-    delay_release(line, t1);
-    self->dv_printed = dv_printed;
-    self->dv_combined = dv_combined;
-    self->has_t_next = 1;
-    self->t_next = t1;
-    self->n_steps++;
-    self->status = ST_OK;
+    commit_step(self, t1, dv_printed, dv_combined);
     return out;
 
 rejected:
