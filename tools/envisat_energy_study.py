@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import subprocess
 import sys
 import time
 from datetime import datetime, timezone
@@ -35,6 +34,9 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+from orchestrator.docdata import git_commit  # noqa: E402
 
 I_ENVISAT = (129180.25, 124801.21, 16979.74)          # seed 001 eq (43) [kg m^2]
 I_FLAT = (1000.0, 1000.0, 10000.0)                     # seed 001 eq (45) [kg m^2]
@@ -171,14 +173,6 @@ def plot(v, path):
     plt.close(fig)
 
 
-def _commit():
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
-                              text=True, check=True).stdout.strip() or "unknown"
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="envisat_energy_study.py", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(REPO / "docs" / "data" / "envisat_energy.json"),
@@ -198,7 +192,7 @@ def main(argv=None) -> int:
            "description": "seed 001 sec. 3.4: printed K_NI and thresholds (eqs 33, 34, 44, 46) "
                           "against the printed inputs in several readings; < 1 s, no simulation",
            "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-           "commit": _commit(), "wall_s": round(time.perf_counter() - t0, 3), "values": v}
+           "commit": git_commit(REPO), "wall_s": round(time.perf_counter() - t0, 3), "values": v}
     out.write_text(json.dumps(doc, indent=1, sort_keys=False) + "\n")
     for k in ("case1", "case2", "case3", "flat"):
         print(f"{k}: paper {v[k + '.paper_j']:.4g} J; eq 33 (O) {v[k + '.kni_o_j']:.4g}, "

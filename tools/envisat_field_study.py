@@ -34,7 +34,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import subprocess
 import sys
 import time
 from datetime import datetime, timedelta, timezone
@@ -44,6 +43,8 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
+sys.path.insert(0, str(REPO))
+from orchestrator.docdata import git_commit  # noqa: E402
 
 from eddybrake import geomag  # noqa: E402  (Julian date and GMST only; the field is ppigrf's)
 
@@ -237,14 +238,6 @@ def plot(v, path):
     plt.close(fig)
 
 
-def _commit():
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
-                              text=True, check=True).stdout.strip() or "unknown"
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="envisat_field_study.py", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(REPO / "docs" / "data" / "envisat_field.json"),
@@ -267,7 +260,7 @@ def main(argv=None) -> int:
                           "choice varied at a time (model, epoch, dipole, altitude, RAAN, start, node "
                           "drift, window, statistic, frame reading); about 20 s",
            "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-           "commit": _commit(), "wall_s": round(time.perf_counter() - t0, 1), "values": v}
+           "commit": git_commit(REPO), "wall_s": round(time.perf_counter() - t0, 1), "values": v}
     out.write_text(json.dumps(doc, indent=1) + "\n")
     if a.plot:
         plot(v, a.plot)

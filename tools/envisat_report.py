@@ -402,13 +402,10 @@ def derived(res):  # noqa: C901
 
 def write_study_file(res, path: Path, wall_s: float):
     """The analysis as a study file of the numbers contract (command: re-run the case, re-analyse)."""
-    import subprocess
     from datetime import datetime, timezone
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
-                                text=True, check=True).stdout.strip() or "unknown"
-    except (OSError, subprocess.CalledProcessError):
-        commit = "unknown"
+    sys.path.insert(0, str(REPO))
+    from orchestrator.docdata import git_commit
+    commit = git_commit(REPO)
     values = flatten(res)
     values.update(flatten(OBSERVED, "observed."))
     values.update(derived(res))

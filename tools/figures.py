@@ -45,6 +45,7 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "src"))
 
 from orchestrator import plots  # noqa: E402
+from orchestrator.docdata import git_commit  # noqa: E402
 from orchestrator.orbit_bands import orbit_stats, run_orbits  # noqa: E402
 from orchestrator.results_csv import read_columns, read_header  # noqa: E402
 
@@ -234,14 +235,6 @@ def draw_seed000(case: str, d, fig_dir: Path) -> list[Path]:
     return written
 
 
-def _git_commit() -> str:
-    try:
-        r = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10)
-        return r.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                 epilog="Figures: docs/figures.md; data-file contract: docs/data/*.json")
@@ -309,7 +302,7 @@ def main(argv=None) -> int:
                            "ariane5, envisat and the five gravity-gradient cases (19 min on the shared 2-core "
                            "machine at load ~18, 7 min of CPU; ariane5 is most of it)",
             "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-            "commit": _git_commit(), "wall_s": round(wall, 1), "values": values}
+            "commit": git_commit(REPO), "wall_s": round(wall, 1), "values": values}
     (REPO / args.out).write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
     print(f"{args.out}: {len(values)} values; {wall:.0f} s", flush=True)
     return 0

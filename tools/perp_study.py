@@ -243,11 +243,9 @@ def main(argv=None) -> int:
     from sampled import loop_gains, spectral_radius
     k, c = loop_gains((20.0, 12.0, 700.0, 10.0, 6.0))["pointing"]
     values["pointing_loop_spectral_radius"] = spectral_radius(k, c, 1.0, 2.0)
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                                text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        commit = "unknown"
+    sys.path.insert(0, str(ROOT))
+    from orchestrator.docdata import git_commit
+    commit = git_commit(ROOT)
     command = ["tools/perp_study.py", "--out", args.out]
     if args.figures != "docs/figures":
         command += ["--figures", args.figures]

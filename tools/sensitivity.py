@@ -49,6 +49,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "src"))
 
+from orchestrator.docdata import git_commit  # noqa: E402
 from orchestrator.sweep.constraints import constraint_exprs  # noqa: E402
 from orchestrator.sweep.designs import Case, UsageError, grid_design, parse_param  # noqa: E402
 from orchestrator.sweep.executors import DaskExecutor, SerialExecutor, execute  # noqa: E402
@@ -193,11 +194,7 @@ def write_rows(rows, path: Path):
 
 
 def commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True,
-                              timeout=10).stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+    return git_commit(REPO)
 
 
 def write_json(study, out, argv, description, values, t0):
@@ -330,13 +327,22 @@ def _calibration(pairs):
     return out
 
 
+def choice_items(stop, orbit=()):
+    """The proxy runs of one case's unstated choices, in table order: ours, the omega directions
+    over the sphere, the orbit's orientation (``orbit``: ariane5's AoP and RAAN), the formation,
+    the chaser's initial rate and the chi seed."""
+    items = [item("ours", "ours", stop=stop)]
+    items += sphere_items(N_SPHERE, stop=stop)
+    items += list(orbit)
+    items += [item("formation", f, {"@formation": f}, stop=stop) for f in ("radial", "cross-track")]
+    items += [item("chaser_rate", f"x{k:g}", {"@chaser_rate_factor": k}, stop=stop) for k in (0.0, 3.0)]
+    items += [item("seed", f"seed{k}", {"controller.seed": k}, stop=stop) for k in (2, 3)]
+    return items
+
+
 def study_ariane4(args, argv, t0):
     P = A4_PROXY_S
-    items = [item("ours", "ours", stop=P)]
-    items += sphere_items(N_SPHERE, stop=P)
-    items += [item("formation", f, {"@formation": f}, stop=P) for f in ("radial", "cross-track")]
-    items += [item("chaser_rate", f"x{k:g}", {"@chaser_rate_factor": k}, stop=P) for k in (0.0, 3.0)]
-    items += [item("seed", f"seed{k}", {"controller.seed": k}, stop=P) for k in (2, 3)]
+    items = choice_items(P)
     with Runner("ssp/ariane4.ssp", args) as R:
         rows = R.run(items, "ariane4 proxies")
         for r in rows:
@@ -476,13 +482,9 @@ FULL5 = dict(keep_csv=True, interval=3600.0, stop=2e7)
 def study_ariane5(args, argv, t0):
     P = A5_PROXY_S
     days = f"{P / DAY:g}"
-    items = [item("ours", "ours", stop=P)]
-    items += sphere_items(N_SPHERE, stop=P)
-    items += [item("argp", f"argp{a:g}", {"@argp_deg": float(a)}, stop=P) for a in (45, 90, 135, 180, 270)]
-    items += [item("raan", f"raan{a:g}", {"@raan_deg": float(a)}, stop=P) for a in (90, 180)]
-    items += [item("formation", f, {"@formation": f}, stop=P) for f in ("radial", "cross-track")]
-    items += [item("chaser_rate", f"x{k:g}", {"@chaser_rate_factor": k}, stop=P) for k in (0.0, 3.0)]
-    items += [item("seed", f"seed{k}", {"controller.seed": k}, stop=P) for k in (2, 3)]
+    orbit = [item("argp", f"argp{a:g}", {"@argp_deg": float(a)}, stop=P) for a in (45, 90, 135, 180, 270)]
+    orbit += [item("raan", f"raan{a:g}", {"@raan_deg": float(a)}, stop=P) for a in (90, 180)]
+    items = choice_items(P, orbit)
     with Runner("ssp/ariane5.ssp", args) as R:
         rows = R.run(items, "ariane5 proxies")
         for r in rows:

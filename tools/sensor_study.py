@@ -43,11 +43,8 @@ STUDY = "sensors"
 
 
 def git_commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True,
-                              check=True).stdout.strip() or "unknown"
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+    from orchestrator.docdata import git_commit as commit_of
+    return commit_of(REPO)
 
 
 def run_case(case: str, out_dir: Path, horizon_s: float | None) -> dict:
