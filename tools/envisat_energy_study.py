@@ -24,11 +24,9 @@ the printed value to it, and the linear combinations a I_max + c I_min (a, c mul
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +34,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
-from orchestrator.docdata import git_commit  # noqa: E402
+from orchestrator.docdata import write_study  # noqa: E402
 
 I_ENVISAT = (129180.25, 124801.21, 16979.74)          # seed 001 eq (43) [kg m^2]
 I_FLAT = (1000.0, 1000.0, 10000.0)                     # seed 001 eq (45) [kg m^2]
@@ -186,14 +184,10 @@ def main(argv=None) -> int:
     if a.plot:
         plot(v, a.plot)
     out = Path(a.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    doc = {"study": out.stem,
-           "command": ["tools/envisat_energy_study.py", "--out", f"docs/data/{out.name}"],
-           "description": "seed 001 sec. 3.4: printed K_NI and thresholds (eqs 33, 34, 44, 46) "
-                          "against the printed inputs in several readings; < 1 s, no simulation",
-           "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-           "commit": git_commit(REPO), "wall_s": round(time.perf_counter() - t0, 3), "values": v}
-    out.write_text(json.dumps(doc, indent=1, sort_keys=False) + "\n")
+    write_study(out.stem, ["tools/envisat_energy_study.py", "--out", f"docs/data/{out.name}"],
+                "seed 001 sec. 3.4: printed K_NI and thresholds (eqs 33, 34, 44, 46) "
+                "against the printed inputs in several readings; < 1 s, no simulation",
+                v, time.perf_counter() - t0, path=out)
     for k in ("case1", "case2", "case3", "flat"):
         print(f"{k}: paper {v[k + '.paper_j']:.4g} J; eq 33 (O) {v[k + '.kni_o_j']:.4g}, "
               f"(body) {v[k + '.kni_b_j']:.4g}; K (O) {v[k + '.k_o_j']:.4g}, (body) {v[k + '.k_b_j']:.4g}")

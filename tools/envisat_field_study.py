@@ -36,7 +36,7 @@ import json
 import math
 import sys
 import time
-from datetime import datetime, timedelta, timezone
+from datetime import datetime, timedelta
 from pathlib import Path
 
 import numpy as np
@@ -44,7 +44,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 sys.path.insert(0, str(REPO))
-from orchestrator.docdata import git_commit  # noqa: E402
+from orchestrator.docdata import write_study  # noqa: E402
 
 from eddybrake import geomag  # noqa: E402  (Julian date and GMST only; the field is ppigrf's)
 
@@ -253,15 +253,11 @@ def main(argv=None) -> int:
     v = study(a.step, progress=not a.quiet)
     v = {k.lower(): x for k, x in v.items()}          # keys [a-z0-9_.-] (docs numbers contract)
     out = Path(a.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    doc = {"study": out.stem,
-           "command": ["tools/envisat_field_study.py", "--out", f"docs/data/{out.name}", "--quiet"],
-           "description": "mean Earth field along Envisat's body axes (seed 001 eq 59) with ppigrf, one "
-                          "choice varied at a time (model, epoch, dipole, altitude, RAAN, start, node "
-                          "drift, window, statistic, frame reading); about 20 s",
-           "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-           "commit": git_commit(REPO), "wall_s": round(time.perf_counter() - t0, 1), "values": v}
-    out.write_text(json.dumps(doc, indent=1) + "\n")
+    write_study(out.stem, ["tools/envisat_field_study.py", "--out", f"docs/data/{out.name}", "--quiet"],
+                "mean Earth field along Envisat's body axes (seed 001 eq 59) with ppigrf, one "
+                "choice varied at a time (model, epoch, dipole, altitude, RAAN, start, node "
+                "drift, window, statistic, frame reading); about 20 s",
+                v, time.perf_counter() - t0, path=out)
     if a.plot:
         plot(v, a.plot)
     print(f"baseline (ppigrf) mean |B| along X_b {v['baseline.x_ut']:.3f} uT, Y_b/Z_b {v['baseline.yz_ut']:.3f} uT "
