@@ -50,10 +50,7 @@ from numpy.polynomial import polynomial as P
 if __package__ in (None, ""):  # run as a script
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
     __package__ = "orchestrator"
-
-_ROOT = Path(__file__).resolve().parent.parent
-if str(_ROOT / "src") not in sys.path:
-    sys.path.insert(0, str(_ROOT / "src"))
+    import orchestrator  # noqa: F401,E402  (puts src/ on sys.path)
 
 from eddybrake.coil import MU0  # noqa: E402
 

@@ -29,18 +29,10 @@ from the SSP case.
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-if __package__ in (None, ""):
-    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-    __package__ = "orchestrator"
-_ROOT = Path(__file__).resolve().parent.parent
-if str(_ROOT / "src") not in sys.path:
-    sys.path.insert(0, str(_ROOT / "src"))
 
 from eddybrake.eddy import force_ct_2d, torque_ct_2d, torque_tc_2d  # noqa: E402
 from orchestrator.linear2d import Linear2DParams, params_from_ssp  # noqa: E402

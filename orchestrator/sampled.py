@@ -48,9 +48,7 @@ import scipy.linalg
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
     __package__ = "orchestrator"
-_ROOT = Path(__file__).resolve().parent.parent
-if str(_ROOT / "src") not in sys.path:
-    sys.path.insert(0, str(_ROOT / "src"))
+    import orchestrator  # noqa: F401,E402  (puts src/ on sys.path)
 
 __all__ = ["split_delay", "open_loop", "closed_loop_matrix", "spectral_radius", "margins",
            "LoopVerdict", "loop_verdict", "loop_gains", "cosine_law_gains",

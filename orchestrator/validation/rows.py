@@ -9,14 +9,11 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT / "src") not in sys.path:
-    sys.path.insert(0, str(ROOT / "src"))
 
 from eddybrake import characteristic_times as ct  # noqa: E402
 from orchestrator import linear2d, nonlinear2d, sampled  # noqa: E402
