@@ -110,17 +110,18 @@ def figures(data, fig_dir):
     # Figure 16/17
     g = data["fig16"]
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
-    axs[0].semilogy(g["d"], g["F_mtt"], "o-", label="MTT, eq (7), exact loop field")
-    axs[0].semilogy(g["d"], g["F_dip"], "s--", label="dipole, eq (73)")
-    axs[0].set_xlabel("d [m]")
-    axs[0].set_ylabel("|F| [N]")
-    axs[0].set_title("Figure 16 analogue (R = 2 m, e = 1 mm, 50 deg/s)")
-    axs[0].legend(fontsize=8)
-    axs[1].plot(g["a"], g["F_mtt_a"], "o-", label="MTT, eq (7)")
-    axs[1].plot(g["a"], g["F_dip_a"], "s--", label="dipole, same B_Gt")
-    axs[1].set_xlabel("coil radius a [m]")
-    axs[1].set_ylabel("|F| [N]")
-    axs[1].set_title("Figure 17 analogue (B_Gt = 150 µT, d = 10 m)")
-    axs[1].legend(fontsize=8)
+    # one panel each: (log y?, x, MTT force and label, dipole force and label, x label, title)
+    panels = ((True, "d", "F_mtt", "MTT, eq (7), exact loop field", "F_dip", "dipole, eq (73)", "d [m]",
+               "Figure 16 analogue (R = 2 m, e = 1 mm, 50 deg/s)"),
+              (False, "a", "F_mtt_a", "MTT, eq (7)", "F_dip_a", "dipole, same B_Gt", "coil radius a [m]",
+               "Figure 17 analogue (B_Gt = 150 µT, d = 10 m)"))
+    for ax, (logy, x, mtt, mtt_label, dip, dip_label, xlabel, title) in zip(axs, panels):
+        draw = ax.semilogy if logy else ax.plot
+        draw(g[x], g[mtt], "o-", label=mtt_label)
+        draw(g[x], g[dip], "s--", label=dip_label)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("|F| [N]")
+        ax.set_title(title)
+        ax.legend(fontsize=8)
     _save(fig, out, "fig16", fig_dir / "figure16_17.png")
     return out
