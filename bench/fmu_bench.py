@@ -292,6 +292,31 @@ class _Paired:
         self.fmi_slow.close()
 
 
+def _slave_call_times(slave, ins, outs, x, step, ti, clock):
+    """Durations of ``slave.set_real(ins, x)``, ``step(ti, H)``, ``slave.get_real(outs)``."""
+    t0 = clock()
+    slave.set_real(ins, x)
+    t1 = clock()
+    step(ti, H)
+    t2 = clock()
+    slave.get_real(outs)
+    return t1 - t0, t2 - t1, clock() - t2
+
+
+def _fmi_call_times(c, c_set, c_do, c_get, a_in, n_in, b_in, a_out, n_out, b_out, x, ti, clock):
+    """One FMI step through raw ctypes with preallocated arrays: (status or-ed, durations of
+    fmi2SetReal with the copy in, fmi2DoStep, fmi2GetReal with the copy out)."""
+    t0 = clock()
+    b_in[:] = x
+    status = c_set(c, a_in, n_in, b_in)
+    t1 = clock()
+    status |= c_do(c, ti, H, 1)
+    t2 = clock()
+    status |= c_get(c, a_out, n_out, b_out)
+    b_out[:]                    # copy out, as the master does
+    return status, t1 - t0, t2 - t1, clock() - t2
+
+
 def paired_loop(name, xs, args):
     """``run(state, i0, i1, acc)`` for :func:`_measure` over a :class:`_Paired` state."""
     clock = time.perf_counter
@@ -326,60 +351,35 @@ def paired_loop(name, xs, args):
                 else:
                     c_set(*args[i])
                     c_step(ti, H)
-                t1 = clock()
+                t["core"] += clock() - t0
                 # Python slave: set_real, do_step, get_real
-                sd.set_real(sdi, x)
-                t2 = clock()
-                sd.do_step(ti, H)
-                t3 = clock()
-                sd.get_real(sdo)
-                t4 = clock()
+                s_set, s_do, s_get = _slave_call_times(sd, sdi, sdo, x, sd.do_step, ti, clock)
+                t["s_set"] += s_set
+                t["s_do"] += s_do
+                t["s_get"] += s_get
                 # the script's step() alone (no FmuSlave.do_step around it)
-                ss.set_real(ssi, x)
-                t5 = clock()
-                ss.step(ti, H)
-                t6 = clock()
-                ss.get_real(sso)
-                t["core"] += t1 - t0
-                t["s_set"] += t2 - t1
-                t["s_do"] += t3 - t2
-                t["s_get"] += t4 - t3
-                t["s_step"] += t6 - t5
+                t["s_step"] += _slave_call_times(ss, ssi, sso, x, ss.step, ti, clock)[1]
             # FMU through raw ctypes with preallocated arrays
-            t0 = clock()
-            bi[:] = x
-            status |= cs(c, ai, ni, bi)
-            t1 = clock()
-            status |= cd(c, ti, H, 1)
-            t2 = clock()
-            status |= cg(c, ao, no, bo)
-            bo[:]                       # copy out, as the master does
+            code, r_set, r_do, r_get = _fmi_call_times(c, cs, cd, cg, ai, ni, bi, ao, no, bo, x, ti, clock)
+            status |= code
+            t["r_set"] += r_set
+            t["r_do"] += r_do
+            t["r_get"] += r_get
             t3 = clock()
             cs(c, ai, 0, bi)            # the fixed cost of one FMI call
-            t4 = clock()
-            t["r_empty"] += t4 - t3
+            t["r_empty"] += clock() - t3
             # the same FMU, fast path off: pythonfmu's C++ layer
-            pbi[:] = x
-            status |= ps(pc, ai, ni, pbi)
-            p1 = clock()
-            status |= pd(pc, ti, H, 1)
-            p2 = clock()
-            status |= pg(pc, ao, no, pbo)
-            pbo[:]
-            p3 = clock()
-            t["p_set"] += p1 - t4
-            t["p_do"] += p2 - p1
-            t["p_get"] += p3 - p2
+            code, p_set, p_do, p_get = _fmi_call_times(pc, ps, pd, pg, ai, ni, pbi, ao, no, pbo, x, ti, clock)
+            status |= code
+            t["p_set"] += p_set
+            t["p_do"] += p_do
+            t["p_get"] += p_get
             t4 = clock()
             # FMU through fmpy's wrapper methods
             fmu.setReal(fvi, x)
             fmu.doStep(ti, H)
             fmu.getReal(fvo)
-            t5 = clock()
-            t["r_set"] += t1 - t0
-            t["r_do"] += t2 - t1
-            t["r_get"] += t3 - t2
-            t["fmpy"] += t5 - t4
+            t["fmpy"] += clock() - t4
         if status:
             raise RuntimeError(f"{name}: FMI status {status} in the raw loop")
         for k, v in t.items():
