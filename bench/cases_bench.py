@@ -353,28 +353,51 @@ def measure_in_children(script: Path, cases, steps: int, repeats: int) -> tuple[
     return results, failed
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def case_parser(doc: str, steps: int, steps_help: str | None = None) -> argparse.ArgumentParser:
+    """The options of a per-case bench (this script, bench/monolithic_bench.py): --cases, --steps,
+    --repeats; the script adds its own, then calls :func:`measure_cases`."""
+    p = argparse.ArgumentParser(description=doc.splitlines()[0])
     p.add_argument("--cases", default=",".join(CASES))
-    p.add_argument("--steps", type=int, default=400, help="macro steps per round and contender")
+    p.add_argument("--steps", type=int, default=steps, help=steps_help)
     p.add_argument("--repeats", type=int, default=5)
-    p.add_argument("--profile-steps", type=int, default=20000)
-    p.add_argument("--no-profile", action="store_true")
-    p.add_argument("--quick", action="store_true", help="smoke run: 100 steps x 2, short profile")
+    return p
+
+
+def measure_cases(p: argparse.ArgumentParser, argv, measure, script: Path, quick_help: str, **quick):
+    """Add ``--quick`` (it sets the options ``quick`` names) and the hidden ``--_one CASE`` to ``p``,
+    parse ``argv``. In a child (``--_one``): :func:`child_main` of that case, then exit with its status.
+    Otherwise ``(args, results, failed)`` of :func:`measure_in_children` over ``--cases``."""
+    p.add_argument("--quick", action="store_true", help=quick_help)
     p.add_argument("--_one", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args._one:
-        return child_main(measure_case, args._one, args.steps, args.repeats)
+        raise SystemExit(child_main(measure, args._one, args.steps, args.repeats))
     if args.quick:
-        args.steps, args.repeats, args.profile_steps = 100, 2, 2000
-    results, failed = measure_in_children(Path(__file__).resolve(), args.cases.split(","), args.steps,
-                                          args.repeats)
-    load1 = os.getloadavg()[0]
-    print(f"Cases, us per macro step (Gauss-Seidel, nothing recorded, no stop conditions); CPython "
-          f"{platform.python_version()}, load average {load1:.2f} at the end\n")
-    print(format_cases(results))
+        vars(args).update(quick)
+    results, failed = measure_in_children(script, args.cases.split(","), args.steps, args.repeats)
+    return args, results, failed
+
+
+def print_header(title: str) -> None:
+    """The first line of a per-case bench's output: title, CPython version, load average."""
+    print(f"{title}; CPython {platform.python_version()}, load average {os.getloadavg()[0]:.2f} at the end\n")
+
+
+def print_failed(failed: list[str]) -> None:
     for f in failed:
         print(f"\nFAILED {f}")
+
+
+def main(argv=None) -> int:
+    p = case_parser(__doc__, 400, "macro steps per round and contender")
+    p.add_argument("--profile-steps", type=int, default=20000)
+    p.add_argument("--no-profile", action="store_true")
+    args, results, failed = measure_cases(p, argv, measure_case, Path(__file__).resolve(),
+                                          "smoke run: 100 steps x 2, short profile",
+                                          steps=100, repeats=2, profile_steps=2000)
+    print_header("Cases, us per macro step (Gauss-Seidel, nothing recorded, no stop conditions)")
+    print(format_cases(results))
+    print_failed(failed)
     if not args.no_profile:
         print()
         a4 = [r for r in results if r["case"] == "ariane4"]

@@ -28,10 +28,7 @@ Also printed: the wall time these figures project for the full Ariane-4 case (1.
 """
 from __future__ import annotations
 
-import argparse
 import collections
-import os
-import platform
 import statistics
 import sys
 import time
@@ -42,9 +39,7 @@ for p in (REPO, REPO / "src"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
-from cases_bench import child_main, measure_in_children  # noqa: E402  (bench/ is the script's folder)
-
-CASES = ("ariane4", "ariane5", "sphere2d", "envisat")
+from cases_bench import case_parser, measure_cases, print_failed, print_header  # noqa: E402  (bench/ is the script's folder)
 BATCH = 10
 ARIANE4_STEPS = 1.634e6      # full Ariane-4 case to 3 deg/s (the lead's run of run.py)
 TARGET_RATIO = 3.0           # issue 17, compiled physics core
@@ -157,24 +152,12 @@ def format_results(results: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--cases", default=",".join(CASES))
-    p.add_argument("--steps", type=int, default=1000)
-    p.add_argument("--repeats", type=int, default=5)
-    p.add_argument("--quick", action="store_true", help="smoke run: 100 steps x 2")
-    p.add_argument("--_one", help=argparse.SUPPRESS)
-    args = p.parse_args(argv)
-    if args._one:
-        return child_main(measure_case, args._one, args.steps, args.repeats)
-    if args.quick:
-        args.steps, args.repeats = 100, 2
-    results, failed = measure_in_children(Path(__file__).resolve(), args.cases.split(","), args.steps,
-                                          args.repeats)
-    print(f"Monolithic loop vs co-simulation, us per macro step; CPython {platform.python_version()}, "
-          f"load average {os.getloadavg()[0]:.2f} at the end\n")
+    p = case_parser(__doc__, 1000)
+    _, results, failed = measure_cases(p, argv, measure_case, Path(__file__).resolve(),
+                                       "smoke run: 100 steps x 2", steps=100, repeats=2)
+    print_header("Monolithic loop vs co-simulation, us per macro step")
     print(format_results(results))
-    for f in failed:
-        print(f"\nFAILED {f}")
+    print_failed(failed)
     return 1 if failed else 0
 
 
