@@ -292,6 +292,12 @@ class _Paired:
         self.fmi_slow.close()
 
 
+def _accumulate(t: dict, prefix: str, durations) -> None:
+    """``t[prefix + "_set" / "_do" / "_get"] +=`` the three durations of one set / step / get."""
+    for part, d in zip(("set", "do", "get"), durations):
+        t[f"{prefix}_{part}"] += d
+
+
 def _slave_call_times(slave, ins, outs, x, step, ti, clock):
     """Durations of ``slave.set_real(ins, x)``, ``step(ti, H)``, ``slave.get_real(outs)``."""
     t0 = clock()
@@ -353,27 +359,20 @@ def paired_loop(name, xs, args):
                     c_step(ti, H)
                 t["core"] += clock() - t0
                 # Python slave: set_real, do_step, get_real
-                s_set, s_do, s_get = _slave_call_times(sd, sdi, sdo, x, sd.do_step, ti, clock)
-                t["s_set"] += s_set
-                t["s_do"] += s_do
-                t["s_get"] += s_get
+                _accumulate(t, "s", _slave_call_times(sd, sdi, sdo, x, sd.do_step, ti, clock))
                 # the script's step() alone (no FmuSlave.do_step around it)
                 t["s_step"] += _slave_call_times(ss, ssi, sso, x, ss.step, ti, clock)[1]
             # FMU through raw ctypes with preallocated arrays
-            code, r_set, r_do, r_get = _fmi_call_times(c, cs, cd, cg, ai, ni, bi, ao, no, bo, x, ti, clock)
+            code, *times = _fmi_call_times(c, cs, cd, cg, ai, ni, bi, ao, no, bo, x, ti, clock)
             status |= code
-            t["r_set"] += r_set
-            t["r_do"] += r_do
-            t["r_get"] += r_get
+            _accumulate(t, "r", times)
             t3 = clock()
             cs(c, ai, 0, bi)            # the fixed cost of one FMI call
             t["r_empty"] += clock() - t3
             # the same FMU, fast path off: pythonfmu's C++ layer
-            code, p_set, p_do, p_get = _fmi_call_times(pc, ps, pd, pg, ai, ni, pbi, ao, no, pbo, x, ti, clock)
+            code, *times = _fmi_call_times(pc, ps, pd, pg, ai, ni, pbi, ao, no, pbo, x, ti, clock)
             status |= code
-            t["p_set"] += p_set
-            t["p_do"] += p_do
-            t["p_get"] += p_get
+            _accumulate(t, "p", times)
             t4 = clock()
             # FMU through fmpy's wrapper methods
             fmu.setReal(fvi, x)
