@@ -57,6 +57,7 @@ for p in (REPO, REPO / "src"):
         sys.path.insert(0, str(p))
 
 from master_profile import run_profile  # noqa: E402  (bench/ is the script's folder)
+from rows_table import md_table  # noqa: E402
 
 CASES = ("ariane4", "ariane5", "sphere2d", "envisat")
 clock = time.perf_counter
@@ -295,27 +296,22 @@ def derive(r: dict) -> dict:
 
 
 def format_cases(results: list[dict]) -> str:
-    L = ["| case | h [s] | co-sim us/step | real-time factor | co-sim, master's Python loop | master overhead "
-         "(Python loop) | FMI layer (all FMUs) | physics (all FMUs) | residual (of the Python loop) | monolithic us/step "
-         "| co-sim / monolithic |",
-         "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in results:
-        d = derive(r)
-        L.append(f"| {r['case']} | {r['step_s']:g} | {d['total']:.1f} | {d['rtf']:,.0f} | {d['total_py']:.1f} | {d['master']:.1f} | "
-                 f"{d['layer']:.1f} | {d['core']:.1f} | {d['residual']:+.1f} | {d['monolithic']:.1f} | "
-                 f"{d['ratio']:.2f} |")
+    derived = [(r, derive(r)) for r in results]
+    L = md_table(["case", "h [s]", "co-sim us/step", "real-time factor", "co-sim, master's Python loop",
+                  "master overhead (Python loop)", "FMI layer (all FMUs)", "physics (all FMUs)",
+                  "residual (of the Python loop)", "monolithic us/step", "co-sim / monolithic"],
+                 [[r["case"], f"{r['step_s']:g}", f"{d['total']:.1f}", f"{d['rtf']:,.0f}", f"{d['total_py']:.1f}",
+                   f"{d['master']:.1f}", f"{d['layer']:.1f}", f"{d['core']:.1f}", f"{d['residual']:+.1f}",
+                   f"{d['monolithic']:.1f}", f"{d['ratio']:.2f}"] for r, d in derived])
     L += ["", "Per FMU (us per macro step): the FMI calls as the master sees them (fmi2SetReal / fmi2DoStep / "
           "fmi2GetReal, clock pairs calibrated out), the physics core fed with the same inputs, and the FMI "
           "layer = calls - physics (ctypes, shim, pythonfmu C++, the slave's Python: input checks, marshalling, "
-          "output publishing).",
-          "| case | FMU | set / do / get | FMI calls | physics (core) | FMI layer | layer / physics |",
-          "|---|---|---|---|---|---|---|"]
-    for r in results:
-        d = derive(r)
-        for n, p in d["per"].items():
-            L.append(f"| {r['case']} | {n} | {p['set']:.1f} / {p['do']:.1f} / {p['get']:.1f} | {p['calls']:.1f} | "
-                     f"{p['core']:.1f} | {p['layer']:.1f} | {p['layer'] / p['core']:.2f} |" if p["core"] > 0 else
-                     f"| {r['case']} | {n} | - | - | - | - | - |")
+          "output publishing)."]
+    L += md_table(["case", "FMU", "set / do / get", "FMI calls", "physics (core)", "FMI layer", "layer / physics"],
+                  [[r["case"], n, f"{p['set']:.1f} / {p['do']:.1f} / {p['get']:.1f}", f"{p['calls']:.1f}",
+                    f"{p['core']:.1f}", f"{p['layer']:.1f}", f"{p['layer'] / p['core']:.2f}"]
+                   if p["core"] > 0 else [r["case"], n] + ["-"] * 5
+                   for r, d in derived for n, p in d["per"].items()])
     L += ["", "Checks: "]
     for r in results:
         d = derive(r)

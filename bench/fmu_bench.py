@@ -49,6 +49,7 @@ for p in (REPO, REPO / "src"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
+from rows_table import md_table  # noqa: E402  (bench/ is the script's folder)
 from tools.fmu_build import PROJECT_SCRIPTS  # noqa: E402
 
 H = 1.0
@@ -465,33 +466,31 @@ def run(n_steps: int = 600, repeats: int = 5, case: str = "ariane4",
 
 
 def format_tables(rows: list[dict]) -> str:
-    L = ["| FMU | inputs / outputs | core alone | Python slave | FMI raw ctypes (shim fast path) | "
-         "FMI raw, pythonfmu path | FMI fmpy wrapper | raw / core | FMI layer adds (raw) | "
-         "... pythonfmu path | ... fmpy wrapper | fast path saves |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        L.append(f"| {r['fmu']} | {r['n_in']} / {r['n_out']} | {r['core_us']:.1f} | {r['slave_us']:.1f} | "
-                 f"{r['raw_us']:.1f} | {r['pyfmu_raw_us']:.1f} | {r['fmpy_us']:.1f} | {r['raw_ratio']:.2f} | "
-                 f"{r['raw_adds_us']:.1f} us | {r['pyfmu_adds_us']:.1f} us | {r['fmpy_adds_us']:.1f} us | "
-                 f"{r['fast_saves_us']:.1f} us |")
+    L = md_table(["FMU", "inputs / outputs", "core alone", "Python slave", "FMI raw ctypes (shim fast path)",
+                  "FMI raw, pythonfmu path", "FMI fmpy wrapper", "raw / core", "FMI layer adds (raw)",
+                  "... pythonfmu path", "... fmpy wrapper", "fast path saves"],
+                 [[r["fmu"], f"{r['n_in']} / {r['n_out']}"]
+                  + [f"{r[k]:.1f}" for k in ("core_us", "slave_us", "raw_us", "pyfmu_raw_us", "fmpy_us")]
+                  + [f"{r['raw_ratio']:.2f}"]
+                  + [f"{r[k]:.1f} us" for k in ("raw_adds_us", "pyfmu_adds_us", "fmpy_adds_us", "fast_saves_us")]
+                  for r in rows])
     L += ["", "Where the FMI layer's time goes (us per step; the parts are timed inside one loop with "
           "perf_counter, so they add up only roughly to the totals above). Python side: the slave's "
           "set_real / get_real (what pythonfmu calls), FmuSlave.do_step around the script's step(), "
           "the script's marshalling around the core. C side: the three raw calls on the shim's fast "
           "path, and with the fast path off the pythonfmu C++ layer + ctypes + shim per call (that "
-          "call minus the slave method it ends in):",
-          "| FMU | slave set_real / get_real | FmuSlave.do_step wrapper (input checks) | script step "
-          "marshalling (outputs, lists) | fast path: setReal / doStep / getReal (whole calls) | "
-          "pythonfmu path, C++ + ctypes + shim: setReal / getReal / doStep | empty fmi2SetReal call | "
-          "fmpy wrapper on top of raw | shim: whole step / empty call |",
-          "|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        shim = (f"{r['shim_us']:+.1f} / {r['shim_empty_call_us']:+.2f}" if "shim_us" in r else "n/a")
-        L.append(f"| {r['fmu']} | {r['slave_set_us']:.1f} / {r['slave_get_us']:.1f} | "
-                 f"{r['fmuslave_do_step_us']:.1f} | {r['script_marshalling_us']:.1f} | "
-                 f"{r['raw_set_us']:.1f} / {r['raw_do_us']:.1f} / {r['raw_get_us']:.1f} | "
-                 f"{r['cpp_set_us']:.1f} / {r['cpp_get_us']:.1f} / {r['cpp_do_us']:.1f} | "
-                 f"{r['raw_empty_call_us']:.1f} | {r['fmpy_wrapper_us']:.1f} | {shim} |")
+          "call minus the slave method it ends in):"]
+    L += md_table(["FMU", "slave set_real / get_real", "FmuSlave.do_step wrapper (input checks)",
+                   "script step marshalling (outputs, lists)", "fast path: setReal / doStep / getReal (whole calls)",
+                   "pythonfmu path, C++ + ctypes + shim: setReal / getReal / doStep", "empty fmi2SetReal call",
+                   "fmpy wrapper on top of raw", "shim: whole step / empty call"],
+                  [[r["fmu"], f"{r['slave_set_us']:.1f} / {r['slave_get_us']:.1f}",
+                    f"{r['fmuslave_do_step_us']:.1f}", f"{r['script_marshalling_us']:.1f}",
+                    f"{r['raw_set_us']:.1f} / {r['raw_do_us']:.1f} / {r['raw_get_us']:.1f}",
+                    f"{r['cpp_set_us']:.1f} / {r['cpp_get_us']:.1f} / {r['cpp_do_us']:.1f}",
+                    f"{r['raw_empty_call_us']:.1f}", f"{r['fmpy_wrapper_us']:.1f}",
+                    f"{r['shim_us']:+.1f} / {r['shim_empty_call_us']:+.2f}" if "shim_us" in r else "n/a"]
+                   for r in rows])
     if any("shim_us" in r for r in rows):
         L += ["", "The shim column compares with FMUs built without the shim, timed in a separate "
               "process at another moment: on a shared machine only indicative (compare several runs "

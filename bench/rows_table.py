@@ -11,3 +11,10 @@ def print_rows(rows: list[dict], first: str = "function") -> None:
     for r in rows:
         print(f"{r['name']:{w1}s} {r['us_per_call']:9.2f}   {r['baseline']:{w2}s} "
               f"{r['baseline_us']:9.2f} {r['baseline_us'] / r['us_per_call']:6.1f}x")
+
+
+def md_table(head: list[str], rows) -> list[str]:
+    """The lines of a Markdown table: the header row of ``head``, its ``|---|`` rule (one per column)
+    and one line per row of ``rows`` (each a list of cell strings)."""
+    return (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+            + ["| " + " | ".join(cells) + " |" for cells in rows])
