@@ -41,6 +41,7 @@ REPO = HERE.parent
 sys.path.insert(0, str(HERE))
 
 from cases_bench import derive  # noqa: E402
+from rows_table import md_table  # noqa: E402
 
 PATHS = ("compiled", "python", "today")
 TARGET_PHYSICS_US, TARGET_STEP_US, TARGET_RATIO, TARGET_FALLBACK = 6.0, 20.0, 3.0, 1.5
@@ -81,11 +82,7 @@ def _verdict(ok: bool) -> str:
 
 
 def format_results(case: str, best: dict, steps: int, rounds: int) -> str:
-    L = [f"`{case}`, us per macro step; {steps} steps per round, best of {rounds} rounds alternating the paths "
-         f"(CPython {platform.python_version()}, load average {os.getloadavg()[0]:.2f} at the end).", "",
-         "| path | physics (3 FMUs) | controller / target / chaser | monolithic loop | co-sim serial | "
-         "FMI layer + master (co-sim - physics) | master's step | co-sim / monolithic | physics_core (FMUs; monolithic loop) |",
-         "|---|---|---|---|---|---|---|---|---|"]
+    cells = []
     for path in PATHS:
         if path not in best:
             continue
@@ -97,8 +94,13 @@ def format_results(case: str, best: dict, steps: int, rounds: int) -> str:
         if mono:
             cores_text += "; " + ", ".join(sorted(set(mono.values())))
         step = "compiled (gs_step)" if r.get("compiled_step") else "Python loop"
-        L.append(f"| {path} | {d['core']:.1f} | {per} | {d['monolithic']:.1f} | {d['total']:.1f} | "
-                 f"{d['total'] - d['core']:.1f} | {step} | {d['ratio']:.2f} | {cores_text} |")
+        cells.append([path, f"{d['core']:.1f}", per, f"{d['monolithic']:.1f}", f"{d['total']:.1f}",
+                      f"{d['total'] - d['core']:.1f}", step, f"{d['ratio']:.2f}", cores_text])
+    L = [f"`{case}`, us per macro step; {steps} steps per round, best of {rounds} rounds alternating the paths "
+         f"(CPython {platform.python_version()}, load average {os.getloadavg()[0]:.2f} at the end).", ""]
+    L += md_table(["path", "physics (3 FMUs)", "controller / target / chaser", "monolithic loop", "co-sim serial",
+                   "FMI layer + master (co-sim - physics)", "master's step", "co-sim / monolithic",
+                   "physics_core (FMUs; monolithic loop)"], cells)
     L.append("")
     c, p, t = (best.get(k, {}).get("d") for k in PATHS)
     if c:

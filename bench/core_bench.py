@@ -31,6 +31,7 @@ import bench_eddy  # noqa: E402
 import bench_rigid_body  # noqa: E402
 from eddybrake import orbit, rigid_body  # noqa: E402
 from eddybrake.bodies import TargetModel  # noqa: E402
+from rows_table import md_table  # noqa: E402
 
 R = 7078137.0
 V = math.sqrt(orbit.MU_EARTH / R)
@@ -111,10 +112,8 @@ def table(rows, markdown=False) -> str:
     head = ("function", "us/call", "baseline", "baseline us", "baseline/ours")
     lines = []
     if markdown:
-        lines.append("| " + " | ".join(head) + " |")
-        lines.append("|---|---:|---|---:|---:|")
-        for r in rows:
-            lines.append(f"| {r['name']} | {r['us_per_call']:.2f} | {r['baseline']} | {r['baseline_us']:.1f} | {r['ratio']:.1f} |")
+        lines += md_table(list(head), [[r["name"], f"{r['us_per_call']:.2f}", r["baseline"], f"{r['baseline_us']:.1f}",
+                                        f"{r['ratio']:.1f}"] for r in rows], align="lrlrr")
     else:
         lines.append(f"{head[0]:58s} {head[1]:>9s}  {head[2]:38s} {head[3]:>12s} {head[4]:>14s}")
         for r in rows:

@@ -40,6 +40,7 @@ for p in (REPO, REPO / "src"):
         sys.path.insert(0, str(p))
 
 from cases_bench import case_parser, measure_cases, print_failed, print_header  # noqa: E402  (bench/ is the script's folder)
+from rows_table import md_table  # noqa: E402
 BATCH = 10
 ARIANE4_STEPS = 1.634e6      # full Ariane-4 case to 3 deg/s (the lead's run of run.py)
 TARGET_RATIO = 3.0           # issue 17, compiled physics core
@@ -126,14 +127,12 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
 
 
 def format_results(results: list[dict]) -> str:
-    L = ["| case | h [s] | monolithic us/step | co-sim us/step | co-sim / monolithic | co-sim + conditions "
-         "us/step | (conditions) | ratio with conditions | same trajectory |",
-         "|---|---|---|---|---|---|---|---|---|"]
-    for r in results:
-        u = r["us"]
-        L.append(f"| {r['case']} | {r['step_s']:g} | {u['monolithic']:.1f} | {u['cosim']:.1f} | "
-                 f"**{u['cosim'] / u['monolithic']:.2f}** | {u['cosim_conditions']:.1f} | {r['conditions']} | "
-                 f"{u['cosim_conditions'] / u['monolithic']:.2f} | {'bit for bit' if r['same_trajectory'] else 'NO'} |")
+    L = md_table(["case", "h [s]", "monolithic us/step", "co-sim us/step", "co-sim / monolithic",
+                  "co-sim + conditions us/step", "(conditions)", "ratio with conditions", "same trajectory"],
+                 [[r["case"], f"{r['step_s']:g}", f"{u['monolithic']:.1f}", f"{u['cosim']:.1f}",
+                   f"**{u['cosim'] / u['monolithic']:.2f}**", f"{u['cosim_conditions']:.1f}", str(r["conditions"]),
+                   f"{u['cosim_conditions'] / u['monolithic']:.2f}", "bit for bit" if r["same_trajectory"] else "NO"]
+                  for r, u in ((r, r["us"]) for r in results)])
     L += ["", f"Target (issue 17): co-sim / monolithic <= {TARGET_RATIO}: "
           + ", ".join(f"{r['case']} {'met' if r['us']['cosim'] / r['us']['monolithic'] <= TARGET_RATIO else 'not met'}"
                       for r in results) + "."]

@@ -13,8 +13,10 @@ def print_rows(rows: list[dict], first: str = "function") -> None:
               f"{r['baseline_us']:9.2f} {r['baseline_us'] / r['us_per_call']:6.1f}x")
 
 
-def md_table(head: list[str], rows) -> list[str]:
-    """The lines of a Markdown table: the header row of ``head``, its ``|---|`` rule (one per column)
-    and one line per row of ``rows`` (each a list of cell strings)."""
-    return (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+def md_table(head: list[str], rows, align: str | None = None) -> list[str]:
+    """The lines of a Markdown table: the header row of ``head``, its rule (``|---|`` per column; with
+    ``align``, one letter per column, ``r`` gives ``|---:|``) and one line per row of ``rows`` (each a
+    list of cell strings)."""
+    rule = "".join("---:|" if a == "r" else "---|" for a in (align or "l" * len(head)))
+    return (["| " + " | ".join(head) + " |", "|" + rule]
             + ["| " + " | ".join(cells) + " |" for cells in rows])
