@@ -184,23 +184,14 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     stub, instr = masters["stub"].do_step, masters["instr"].do_step
     core_m, plain = mono["core"], mono["plain"].step
 
-    def run_cosim(out):
-        t0 = clock()
-        for _ in range(BATCH):
-            co()
-        out["total"].append(clock() - t0)
-
-    def run_cosim_py(out):
-        t0 = clock()
-        for _ in range(BATCH):
-            co_py()
-        out["total_py"].append(clock() - t0)
-
-    def run_stub(out):
-        t0 = clock()
-        for _ in range(BATCH):
-            stub()
-        out["master"].append(clock() - t0)
+    def batch(step, key):
+        """A contender: BATCH calls of ``step``, their wall time appended to ``out[key]``."""
+        def run(out):
+            t0 = clock()
+            for _ in range(BATCH):
+                step()
+            out[key].append(clock() - t0)
+        return run
 
     def run_instr(out):
         for k in fmi_acc:
@@ -222,13 +213,8 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
             if v:
                 out[f"core.{name}"].append(v)
 
-    def run_plain(out):
-        t0 = clock()
-        for _ in range(BATCH):
-            plain()
-        out["monolithic"].append(clock() - t0)
-
-    contenders = [run_cosim, run_cosim_py, run_stub, run_instr, run_core, run_plain]
+    contenders = [batch(co, "total"), batch(co_py, "total_py"), batch(stub, "master"), run_instr, run_core,
+                  batch(plain, "monolithic")]
     per_round = collections.defaultdict(list)
     n_batches = max(1, steps // BATCH)
     for _ in range(repeats):
