@@ -40,15 +40,12 @@ Prints markdown to stdout.
 from __future__ import annotations
 
 import argparse
-import collections
 import json
 import math
 import os
 import platform
-import statistics
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -58,10 +55,9 @@ for p in (REPO, REPO / "src"):
 
 from master_profile import run_profile  # noqa: E402  (bench/ is the script's folder)
 from rows_table import md_table  # noqa: E402
+from timing import BATCH, batch_of, clock, rotated_rounds  # noqa: E402
 
 CASES = ("ariane4", "ariane5", "sphere2d", "envisat")
-clock = time.perf_counter
-BATCH = 10          # macro steps per timed batch; contenders alternate batch by batch
 
 
 # ----------------------------------------------------------------------------- one case
@@ -184,15 +180,6 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     stub, instr = masters["stub"].do_step, masters["instr"].do_step
     core_m, plain = mono["core"], mono["plain"].step
 
-    def batch(step, key):
-        """A contender: BATCH calls of ``step``, their wall time appended to ``out[key]``."""
-        def run(out):
-            t0 = clock()
-            for _ in range(BATCH):
-                step()
-            out[key].append(clock() - t0)
-        return run
-
     def run_instr(out):
         for k in fmi_acc:
             fmi_acc[k] = 0.0
@@ -213,18 +200,9 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
             if v:
                 out[f"core.{name}"].append(v)
 
-    contenders = [batch(co, "total"), batch(co_py, "total_py"), batch(stub, "master"), run_instr, run_core,
-                  batch(plain, "monolithic")]
-    per_round = collections.defaultdict(list)
-    n_batches = max(1, steps // BATCH)
-    for _ in range(repeats):
-        out = collections.defaultdict(list)
-        for b in range(n_batches):
-            k = b % len(contenders)                  # rotate the order: no contender always first
-            for run in contenders[k:] + contenders[:k]:
-                run(out)
-        for key, v in out.items():
-            per_round[key].append(statistics.median(v) / BATCH)
+    contenders = [batch_of(co, "total"), batch_of(co_py, "total_py"), batch_of(stub, "master"), run_instr,
+                  run_core, batch_of(plain, "monolithic")]
+    per_round, n_batches = rotated_rounds(contenders, steps, repeats)
     best = {key: min(v) for key, v in per_round.items()}
     steps = n_batches * BATCH
     us = {k: v * 1e6 for k, v in best.items()}

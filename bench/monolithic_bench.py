@@ -29,9 +29,7 @@ Also printed: the wall time these figures project for the full Ariane-4 case (1.
 from __future__ import annotations
 
 import collections
-import statistics
 import sys
-import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -41,12 +39,12 @@ for p in (REPO, REPO / "src"):
 
 from cases_bench import case_parser, measure_cases, print_failed, print_header  # noqa: E402  (bench/ is the script's folder)
 from rows_table import md_table  # noqa: E402
-BATCH = 10
+from timing import BATCH, batch_of, clock, rotated_rounds  # noqa: E402
+
 ARIANE4_STEPS = 1.634e6      # full Ariane-4 case to 3 deg/s (the lead's run of run.py)
 TARGET_RATIO = 3.0           # issue 17, compiled physics core
 TARGET_S = 45.0              # issue 17: full Ariane-4 case
 TARGET_US = TARGET_S / ARIANE4_STEPS * 1e6
-clock = time.perf_counter
 
 
 def _conditions(case: str):
@@ -77,15 +75,6 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     first_stop, first_warning = FirstTrue(stops, sources), FirstTrue(warns, sources)
     hits = collections.Counter()
 
-    def batch_of(step, key):
-        """A contender: BATCH calls of ``step``, their time appended to ``out[key]``."""
-        def run(out):
-            t0 = clock()
-            for _ in range(BATCH):
-                step()
-            out[key].append(clock() - t0)
-        return run
-
     run_mono = batch_of(mono.step, "monolithic")
     run_bare = batch_of(bare.do_step, "cosim")
 
@@ -103,17 +92,7 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     for _ in range(2):                                 # warm-up
         for f in (run_mono, run_bare, run_cond):
             f(collections.defaultdict(list))
-    contenders = [run_mono, run_bare, run_cond]
-    per_round = collections.defaultdict(list)
-    n_batches = max(1, steps // BATCH)
-    for _ in range(repeats):
-        out = collections.defaultdict(list)
-        for b in range(n_batches):
-            k = b % len(contenders)
-            for f in contenders[k:] + contenders[:k]:
-                f(out)
-        for key, v in out.items():
-            per_round[key].append(statistics.median(v) / BATCH)
+    per_round, n_batches = rotated_rounds([run_mono, run_bare, run_cond], steps, repeats)
     us = {k: min(v) * 1e6 for k, v in per_round.items()}
     check = ["target.r_TN_N.x", "target.omega_TN_T.x", "target.q_TN_w"]
     if mono.chaser is not None:
