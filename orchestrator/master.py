@@ -345,26 +345,25 @@ class Master:
             except Exception as exc:
                 raise FMUError(name, "fmi2SetupExperiment", self.time, 3, str(exc)) from None
         self.apply_parameters()
-        for name, sl in self.slaves.items():
-            try:
-                sl.fmu.enterInitializationMode()
-            except Exception:
-                raise FMUError(name, "fmi2EnterInitializationMode", self.time, 3,
-                               sl.detail()) from None
+        self._each_slave("enterInitializationMode", "fmi2EnterInitializationMode")
         # propagate connections until the values settle (as many passes as components)
         for _ in range(len(self.slaves)):
             for name in self.order:
                 self._read(name, "fmi2GetReal (initialization)", self.time, every=True)
             for name in self.order:
                 self._write(name, "fmi2SetReal (initialization)", every=True)
-        for name, sl in self.slaves.items():
-            try:
-                sl.fmu.exitInitializationMode()
-            except Exception:
-                raise FMUError(name, "fmi2ExitInitializationMode", self.time, 3,
-                               sl.detail()) from None
+        self._each_slave("exitInitializationMode", "fmi2ExitInitializationMode")
         for name in self.order:
             self._read(name, "fmi2GetReal", self.time, every=True)
+
+    def _each_slave(self, method: str, fmi_name: str) -> None:
+        """``fmu.<method>()`` on every slave; an exception is that slave's :class:`FMUError` (status
+        3, the slave's detail)."""
+        for name, sl in self.slaves.items():
+            try:
+                getattr(sl.fmu, method)()
+            except Exception:
+                raise FMUError(name, fmi_name, self.time, 3, sl.detail()) from None
 
     # --- stepping ------------------------------------------------------------------------------
 
