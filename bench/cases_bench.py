@@ -40,15 +40,12 @@ Prints markdown to stdout.
 from __future__ import annotations
 
 import argparse
-import collections
 import json
 import math
 import os
 import platform
-import statistics
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -57,10 +54,10 @@ for p in (REPO, REPO / "src"):
         sys.path.insert(0, str(p))
 
 from master_profile import run_profile  # noqa: E402  (bench/ is the script's folder)
+from rows_table import md_table  # noqa: E402
+from timing import BATCH, batch_of, clock, rotated_rounds  # noqa: E402
 
 CASES = ("ariane4", "ariane5", "sphere2d", "envisat")
-clock = time.perf_counter
-BATCH = 10          # macro steps per timed batch; contenders alternate batch by batch
 
 
 # ----------------------------------------------------------------------------- one case
@@ -183,24 +180,6 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     stub, instr = masters["stub"].do_step, masters["instr"].do_step
     core_m, plain = mono["core"], mono["plain"].step
 
-    def run_cosim(out):
-        t0 = clock()
-        for _ in range(BATCH):
-            co()
-        out["total"].append(clock() - t0)
-
-    def run_cosim_py(out):
-        t0 = clock()
-        for _ in range(BATCH):
-            co_py()
-        out["total_py"].append(clock() - t0)
-
-    def run_stub(out):
-        t0 = clock()
-        for _ in range(BATCH):
-            stub()
-        out["master"].append(clock() - t0)
-
     def run_instr(out):
         for k in fmi_acc:
             fmi_acc[k] = 0.0
@@ -221,23 +200,9 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
             if v:
                 out[f"core.{name}"].append(v)
 
-    def run_plain(out):
-        t0 = clock()
-        for _ in range(BATCH):
-            plain()
-        out["monolithic"].append(clock() - t0)
-
-    contenders = [run_cosim, run_cosim_py, run_stub, run_instr, run_core, run_plain]
-    per_round = collections.defaultdict(list)
-    n_batches = max(1, steps // BATCH)
-    for _ in range(repeats):
-        out = collections.defaultdict(list)
-        for b in range(n_batches):
-            k = b % len(contenders)                  # rotate the order: no contender always first
-            for run in contenders[k:] + contenders[:k]:
-                run(out)
-        for key, v in out.items():
-            per_round[key].append(statistics.median(v) / BATCH)
+    contenders = [batch_of(co, "total"), batch_of(co_py, "total_py"), batch_of(stub, "master"), run_instr,
+                  run_core, batch_of(plain, "monolithic")]
+    per_round, n_batches = rotated_rounds(contenders, steps, repeats)
     best = {key: min(v) for key, v in per_round.items()}
     steps = n_batches * BATCH
     us = {k: v * 1e6 for k, v in best.items()}
@@ -295,27 +260,22 @@ def derive(r: dict) -> dict:
 
 
 def format_cases(results: list[dict]) -> str:
-    L = ["| case | h [s] | co-sim us/step | real-time factor | co-sim, master's Python loop | master overhead "
-         "(Python loop) | FMI layer (all FMUs) | physics (all FMUs) | residual (of the Python loop) | monolithic us/step "
-         "| co-sim / monolithic |",
-         "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in results:
-        d = derive(r)
-        L.append(f"| {r['case']} | {r['step_s']:g} | {d['total']:.1f} | {d['rtf']:,.0f} | {d['total_py']:.1f} | {d['master']:.1f} | "
-                 f"{d['layer']:.1f} | {d['core']:.1f} | {d['residual']:+.1f} | {d['monolithic']:.1f} | "
-                 f"{d['ratio']:.2f} |")
+    derived = [(r, derive(r)) for r in results]
+    L = md_table(["case", "h [s]", "co-sim us/step", "real-time factor", "co-sim, master's Python loop",
+                  "master overhead (Python loop)", "FMI layer (all FMUs)", "physics (all FMUs)",
+                  "residual (of the Python loop)", "monolithic us/step", "co-sim / monolithic"],
+                 [[r["case"], f"{r['step_s']:g}", f"{d['total']:.1f}", f"{d['rtf']:,.0f}", f"{d['total_py']:.1f}",
+                   f"{d['master']:.1f}", f"{d['layer']:.1f}", f"{d['core']:.1f}", f"{d['residual']:+.1f}",
+                   f"{d['monolithic']:.1f}", f"{d['ratio']:.2f}"] for r, d in derived])
     L += ["", "Per FMU (us per macro step): the FMI calls as the master sees them (fmi2SetReal / fmi2DoStep / "
           "fmi2GetReal, clock pairs calibrated out), the physics core fed with the same inputs, and the FMI "
           "layer = calls - physics (ctypes, shim, pythonfmu C++, the slave's Python: input checks, marshalling, "
-          "output publishing).",
-          "| case | FMU | set / do / get | FMI calls | physics (core) | FMI layer | layer / physics |",
-          "|---|---|---|---|---|---|---|"]
-    for r in results:
-        d = derive(r)
-        for n, p in d["per"].items():
-            L.append(f"| {r['case']} | {n} | {p['set']:.1f} / {p['do']:.1f} / {p['get']:.1f} | {p['calls']:.1f} | "
-                     f"{p['core']:.1f} | {p['layer']:.1f} | {p['layer'] / p['core']:.2f} |" if p["core"] > 0 else
-                     f"| {r['case']} | {n} | - | - | - | - | - |")
+          "output publishing)."]
+    L += md_table(["case", "FMU", "set / do / get", "FMI calls", "physics (core)", "FMI layer", "layer / physics"],
+                  [[r["case"], n, f"{p['set']:.1f} / {p['do']:.1f} / {p['get']:.1f}", f"{p['calls']:.1f}",
+                    f"{p['core']:.1f}", f"{p['layer']:.1f}", f"{p['layer'] / p['core']:.2f}"]
+                   if p["core"] > 0 else [r["case"], n] + ["-"] * 5
+                   for r, d in derived for n, p in d["per"].items()])
     L += ["", "Checks: "]
     for r in results:
         d = derive(r)
@@ -353,28 +313,51 @@ def measure_in_children(script: Path, cases, steps: int, repeats: int) -> tuple[
     return results, failed
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def case_parser(doc: str, steps: int, steps_help: str | None = None) -> argparse.ArgumentParser:
+    """The options of a per-case bench (this script, bench/monolithic_bench.py): --cases, --steps,
+    --repeats; the script adds its own, then calls :func:`measure_cases`."""
+    p = argparse.ArgumentParser(description=doc.splitlines()[0])
     p.add_argument("--cases", default=",".join(CASES))
-    p.add_argument("--steps", type=int, default=400, help="macro steps per round and contender")
+    p.add_argument("--steps", type=int, default=steps, help=steps_help)
     p.add_argument("--repeats", type=int, default=5)
-    p.add_argument("--profile-steps", type=int, default=20000)
-    p.add_argument("--no-profile", action="store_true")
-    p.add_argument("--quick", action="store_true", help="smoke run: 100 steps x 2, short profile")
+    return p
+
+
+def measure_cases(p: argparse.ArgumentParser, argv, measure, script: Path, quick_help: str, **quick):
+    """Add ``--quick`` (it sets the options ``quick`` names) and the hidden ``--_one CASE`` to ``p``,
+    parse ``argv``. In a child (``--_one``): :func:`child_main` of that case, then exit with its status.
+    Otherwise ``(args, results, failed)`` of :func:`measure_in_children` over ``--cases``."""
+    p.add_argument("--quick", action="store_true", help=quick_help)
     p.add_argument("--_one", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args._one:
-        return child_main(measure_case, args._one, args.steps, args.repeats)
+        raise SystemExit(child_main(measure, args._one, args.steps, args.repeats))
     if args.quick:
-        args.steps, args.repeats, args.profile_steps = 100, 2, 2000
-    results, failed = measure_in_children(Path(__file__).resolve(), args.cases.split(","), args.steps,
-                                          args.repeats)
-    load1 = os.getloadavg()[0]
-    print(f"Cases, us per macro step (Gauss-Seidel, nothing recorded, no stop conditions); CPython "
-          f"{platform.python_version()}, load average {load1:.2f} at the end\n")
-    print(format_cases(results))
+        vars(args).update(quick)
+    results, failed = measure_in_children(script, args.cases.split(","), args.steps, args.repeats)
+    return args, results, failed
+
+
+def print_header(title: str) -> None:
+    """The first line of a per-case bench's output: title, CPython version, load average."""
+    print(f"{title}; CPython {platform.python_version()}, load average {os.getloadavg()[0]:.2f} at the end\n")
+
+
+def print_failed(failed: list[str]) -> None:
     for f in failed:
         print(f"\nFAILED {f}")
+
+
+def main(argv=None) -> int:
+    p = case_parser(__doc__, 400, "macro steps per round and contender")
+    p.add_argument("--profile-steps", type=int, default=20000)
+    p.add_argument("--no-profile", action="store_true")
+    args, results, failed = measure_cases(p, argv, measure_case, Path(__file__).resolve(),
+                                          "smoke run: 100 steps x 2, short profile",
+                                          steps=100, repeats=2, profile_steps=2000)
+    print_header("Cases, us per macro step (Gauss-Seidel, nothing recorded, no stop conditions)")
+    print(format_cases(results))
+    print_failed(failed)
     if not args.no_profile:
         print()
         a4 = [r for r in results if r["case"] == "ariane4"]

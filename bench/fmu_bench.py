@@ -49,6 +49,7 @@ for p in (REPO, REPO / "src"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
+from rows_table import md_table  # noqa: E402  (bench/ is the script's folder)
 from tools.fmu_build import PROJECT_SCRIPTS  # noqa: E402
 
 H = 1.0
@@ -292,6 +293,37 @@ class _Paired:
         self.fmi_slow.close()
 
 
+def _accumulate(t: dict, prefix: str, durations) -> None:
+    """``t[prefix + "_set" / "_do" / "_get"] +=`` the three durations of one set / step / get."""
+    for part, d in zip(("set", "do", "get"), durations):
+        t[f"{prefix}_{part}"] += d
+
+
+def _slave_call_times(slave, ins, outs, x, step, ti, clock):
+    """Durations of ``slave.set_real(ins, x)``, ``step(ti, H)``, ``slave.get_real(outs)``."""
+    t0 = clock()
+    slave.set_real(ins, x)
+    t1 = clock()
+    step(ti, H)
+    t2 = clock()
+    slave.get_real(outs)
+    return t1 - t0, t2 - t1, clock() - t2
+
+
+def _fmi_call_times(c, c_set, c_do, c_get, a_in, n_in, b_in, a_out, n_out, b_out, x, ti, clock):
+    """One FMI step through raw ctypes with preallocated arrays: (status or-ed, durations of
+    fmi2SetReal with the copy in, fmi2DoStep, fmi2GetReal with the copy out)."""
+    t0 = clock()
+    b_in[:] = x
+    status = c_set(c, a_in, n_in, b_in)
+    t1 = clock()
+    status |= c_do(c, ti, H, 1)
+    t2 = clock()
+    status |= c_get(c, a_out, n_out, b_out)
+    b_out[:]                    # copy out, as the master does
+    return status, t1 - t0, t2 - t1, clock() - t2
+
+
 def paired_loop(name, xs, args):
     """``run(state, i0, i1, acc)`` for :func:`_measure` over a :class:`_Paired` state."""
     clock = time.perf_counter
@@ -326,60 +358,28 @@ def paired_loop(name, xs, args):
                 else:
                     c_set(*args[i])
                     c_step(ti, H)
-                t1 = clock()
+                t["core"] += clock() - t0
                 # Python slave: set_real, do_step, get_real
-                sd.set_real(sdi, x)
-                t2 = clock()
-                sd.do_step(ti, H)
-                t3 = clock()
-                sd.get_real(sdo)
-                t4 = clock()
+                _accumulate(t, "s", _slave_call_times(sd, sdi, sdo, x, sd.do_step, ti, clock))
                 # the script's step() alone (no FmuSlave.do_step around it)
-                ss.set_real(ssi, x)
-                t5 = clock()
-                ss.step(ti, H)
-                t6 = clock()
-                ss.get_real(sso)
-                t["core"] += t1 - t0
-                t["s_set"] += t2 - t1
-                t["s_do"] += t3 - t2
-                t["s_get"] += t4 - t3
-                t["s_step"] += t6 - t5
+                t["s_step"] += _slave_call_times(ss, ssi, sso, x, ss.step, ti, clock)[1]
             # FMU through raw ctypes with preallocated arrays
-            t0 = clock()
-            bi[:] = x
-            status |= cs(c, ai, ni, bi)
-            t1 = clock()
-            status |= cd(c, ti, H, 1)
-            t2 = clock()
-            status |= cg(c, ao, no, bo)
-            bo[:]                       # copy out, as the master does
+            code, *times = _fmi_call_times(c, cs, cd, cg, ai, ni, bi, ao, no, bo, x, ti, clock)
+            status |= code
+            _accumulate(t, "r", times)
             t3 = clock()
             cs(c, ai, 0, bi)            # the fixed cost of one FMI call
-            t4 = clock()
-            t["r_empty"] += t4 - t3
+            t["r_empty"] += clock() - t3
             # the same FMU, fast path off: pythonfmu's C++ layer
-            pbi[:] = x
-            status |= ps(pc, ai, ni, pbi)
-            p1 = clock()
-            status |= pd(pc, ti, H, 1)
-            p2 = clock()
-            status |= pg(pc, ao, no, pbo)
-            pbo[:]
-            p3 = clock()
-            t["p_set"] += p1 - t4
-            t["p_do"] += p2 - p1
-            t["p_get"] += p3 - p2
+            code, *times = _fmi_call_times(pc, ps, pd, pg, ai, ni, pbi, ao, no, pbo, x, ti, clock)
+            status |= code
+            _accumulate(t, "p", times)
             t4 = clock()
             # FMU through fmpy's wrapper methods
             fmu.setReal(fvi, x)
             fmu.doStep(ti, H)
             fmu.getReal(fvo)
-            t5 = clock()
-            t["r_set"] += t1 - t0
-            t["r_do"] += t2 - t1
-            t["r_get"] += t3 - t2
-            t["fmpy"] += t5 - t4
+            t["fmpy"] += clock() - t4
         if status:
             raise RuntimeError(f"{name}: FMI status {status} in the raw loop")
         for k, v in t.items():
@@ -466,33 +466,31 @@ def run(n_steps: int = 600, repeats: int = 5, case: str = "ariane4",
 
 
 def format_tables(rows: list[dict]) -> str:
-    L = ["| FMU | inputs / outputs | core alone | Python slave | FMI raw ctypes (shim fast path) | "
-         "FMI raw, pythonfmu path | FMI fmpy wrapper | raw / core | FMI layer adds (raw) | "
-         "... pythonfmu path | ... fmpy wrapper | fast path saves |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        L.append(f"| {r['fmu']} | {r['n_in']} / {r['n_out']} | {r['core_us']:.1f} | {r['slave_us']:.1f} | "
-                 f"{r['raw_us']:.1f} | {r['pyfmu_raw_us']:.1f} | {r['fmpy_us']:.1f} | {r['raw_ratio']:.2f} | "
-                 f"{r['raw_adds_us']:.1f} us | {r['pyfmu_adds_us']:.1f} us | {r['fmpy_adds_us']:.1f} us | "
-                 f"{r['fast_saves_us']:.1f} us |")
+    L = md_table(["FMU", "inputs / outputs", "core alone", "Python slave", "FMI raw ctypes (shim fast path)",
+                  "FMI raw, pythonfmu path", "FMI fmpy wrapper", "raw / core", "FMI layer adds (raw)",
+                  "... pythonfmu path", "... fmpy wrapper", "fast path saves"],
+                 [[r["fmu"], f"{r['n_in']} / {r['n_out']}"]
+                  + [f"{r[k]:.1f}" for k in ("core_us", "slave_us", "raw_us", "pyfmu_raw_us", "fmpy_us")]
+                  + [f"{r['raw_ratio']:.2f}"]
+                  + [f"{r[k]:.1f} us" for k in ("raw_adds_us", "pyfmu_adds_us", "fmpy_adds_us", "fast_saves_us")]
+                  for r in rows])
     L += ["", "Where the FMI layer's time goes (us per step; the parts are timed inside one loop with "
           "perf_counter, so they add up only roughly to the totals above). Python side: the slave's "
           "set_real / get_real (what pythonfmu calls), FmuSlave.do_step around the script's step(), "
           "the script's marshalling around the core. C side: the three raw calls on the shim's fast "
           "path, and with the fast path off the pythonfmu C++ layer + ctypes + shim per call (that "
-          "call minus the slave method it ends in):",
-          "| FMU | slave set_real / get_real | FmuSlave.do_step wrapper (input checks) | script step "
-          "marshalling (outputs, lists) | fast path: setReal / doStep / getReal (whole calls) | "
-          "pythonfmu path, C++ + ctypes + shim: setReal / getReal / doStep | empty fmi2SetReal call | "
-          "fmpy wrapper on top of raw | shim: whole step / empty call |",
-          "|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        shim = (f"{r['shim_us']:+.1f} / {r['shim_empty_call_us']:+.2f}" if "shim_us" in r else "n/a")
-        L.append(f"| {r['fmu']} | {r['slave_set_us']:.1f} / {r['slave_get_us']:.1f} | "
-                 f"{r['fmuslave_do_step_us']:.1f} | {r['script_marshalling_us']:.1f} | "
-                 f"{r['raw_set_us']:.1f} / {r['raw_do_us']:.1f} / {r['raw_get_us']:.1f} | "
-                 f"{r['cpp_set_us']:.1f} / {r['cpp_get_us']:.1f} / {r['cpp_do_us']:.1f} | "
-                 f"{r['raw_empty_call_us']:.1f} | {r['fmpy_wrapper_us']:.1f} | {shim} |")
+          "call minus the slave method it ends in):"]
+    L += md_table(["FMU", "slave set_real / get_real", "FmuSlave.do_step wrapper (input checks)",
+                   "script step marshalling (outputs, lists)", "fast path: setReal / doStep / getReal (whole calls)",
+                   "pythonfmu path, C++ + ctypes + shim: setReal / getReal / doStep", "empty fmi2SetReal call",
+                   "fmpy wrapper on top of raw", "shim: whole step / empty call"],
+                  [[r["fmu"], f"{r['slave_set_us']:.1f} / {r['slave_get_us']:.1f}",
+                    f"{r['fmuslave_do_step_us']:.1f}", f"{r['script_marshalling_us']:.1f}",
+                    f"{r['raw_set_us']:.1f} / {r['raw_do_us']:.1f} / {r['raw_get_us']:.1f}",
+                    f"{r['cpp_set_us']:.1f} / {r['cpp_get_us']:.1f} / {r['cpp_do_us']:.1f}",
+                    f"{r['raw_empty_call_us']:.1f}", f"{r['fmpy_wrapper_us']:.1f}",
+                    f"{r['shim_us']:+.1f} / {r['shim_empty_call_us']:+.2f}" if "shim_us" in r else "n/a"]
+                   for r in rows])
     if any("shim_us" in r for r in rows):
         L += ["", "The shim column compares with FMUs built without the shim, timed in a separate "
               "process at another moment: on a shared machine only indicative (compare several runs "

@@ -28,13 +28,8 @@ Also printed: the wall time these figures project for the full Ariane-4 case (1.
 """
 from __future__ import annotations
 
-import argparse
 import collections
-import os
-import platform
-import statistics
 import sys
-import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -42,15 +37,14 @@ for p in (REPO, REPO / "src"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
-from cases_bench import child_main, measure_in_children  # noqa: E402  (bench/ is the script's folder)
+from cases_bench import case_parser, measure_cases, print_failed, print_header  # noqa: E402  (bench/ is the script's folder)
+from rows_table import md_table  # noqa: E402
+from timing import BATCH, batch_of, clock, rotated_rounds  # noqa: E402
 
-CASES = ("ariane4", "ariane5", "sphere2d", "envisat")
-BATCH = 10
 ARIANE4_STEPS = 1.634e6      # full Ariane-4 case to 3 deg/s (the lead's run of run.py)
 TARGET_RATIO = 3.0           # issue 17, compiled physics core
 TARGET_S = 45.0              # issue 17: full Ariane-4 case
 TARGET_US = TARGET_S / ARIANE4_STEPS * 1e6
-clock = time.perf_counter
 
 
 def _conditions(case: str):
@@ -81,15 +75,6 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     first_stop, first_warning = FirstTrue(stops, sources), FirstTrue(warns, sources)
     hits = collections.Counter()
 
-    def batch_of(step, key):
-        """A contender: BATCH calls of ``step``, their time appended to ``out[key]``."""
-        def run(out):
-            t0 = clock()
-            for _ in range(BATCH):
-                step()
-            out[key].append(clock() - t0)
-        return run
-
     run_mono = batch_of(mono.step, "monolithic")
     run_bare = batch_of(bare.do_step, "cosim")
 
@@ -107,17 +92,7 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
     for _ in range(2):                                 # warm-up
         for f in (run_mono, run_bare, run_cond):
             f(collections.defaultdict(list))
-    contenders = [run_mono, run_bare, run_cond]
-    per_round = collections.defaultdict(list)
-    n_batches = max(1, steps // BATCH)
-    for _ in range(repeats):
-        out = collections.defaultdict(list)
-        for b in range(n_batches):
-            k = b % len(contenders)
-            for f in contenders[k:] + contenders[:k]:
-                f(out)
-        for key, v in out.items():
-            per_round[key].append(statistics.median(v) / BATCH)
+    per_round, n_batches = rotated_rounds([run_mono, run_bare, run_cond], steps, repeats)
     us = {k: min(v) * 1e6 for k, v in per_round.items()}
     check = ["target.r_TN_N.x", "target.omega_TN_T.x", "target.q_TN_w"]
     if mono.chaser is not None:
@@ -131,14 +106,12 @@ def measure_case(case: str, steps: int, repeats: int) -> dict:
 
 
 def format_results(results: list[dict]) -> str:
-    L = ["| case | h [s] | monolithic us/step | co-sim us/step | co-sim / monolithic | co-sim + conditions "
-         "us/step | (conditions) | ratio with conditions | same trajectory |",
-         "|---|---|---|---|---|---|---|---|---|"]
-    for r in results:
-        u = r["us"]
-        L.append(f"| {r['case']} | {r['step_s']:g} | {u['monolithic']:.1f} | {u['cosim']:.1f} | "
-                 f"**{u['cosim'] / u['monolithic']:.2f}** | {u['cosim_conditions']:.1f} | {r['conditions']} | "
-                 f"{u['cosim_conditions'] / u['monolithic']:.2f} | {'bit for bit' if r['same_trajectory'] else 'NO'} |")
+    L = md_table(["case", "h [s]", "monolithic us/step", "co-sim us/step", "co-sim / monolithic",
+                  "co-sim + conditions us/step", "(conditions)", "ratio with conditions", "same trajectory"],
+                 [[r["case"], f"{r['step_s']:g}", f"{u['monolithic']:.1f}", f"{u['cosim']:.1f}",
+                   f"**{u['cosim'] / u['monolithic']:.2f}**", f"{u['cosim_conditions']:.1f}", str(r["conditions"]),
+                   f"{u['cosim_conditions'] / u['monolithic']:.2f}", "bit for bit" if r["same_trajectory"] else "NO"]
+                  for r, u in ((r, r["us"]) for r in results)])
     L += ["", f"Target (issue 17): co-sim / monolithic <= {TARGET_RATIO}: "
           + ", ".join(f"{r['case']} {'met' if r['us']['cosim'] / r['us']['monolithic'] <= TARGET_RATIO else 'not met'}"
                       for r in results) + "."]
@@ -157,24 +130,12 @@ def format_results(results: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--cases", default=",".join(CASES))
-    p.add_argument("--steps", type=int, default=1000)
-    p.add_argument("--repeats", type=int, default=5)
-    p.add_argument("--quick", action="store_true", help="smoke run: 100 steps x 2")
-    p.add_argument("--_one", help=argparse.SUPPRESS)
-    args = p.parse_args(argv)
-    if args._one:
-        return child_main(measure_case, args._one, args.steps, args.repeats)
-    if args.quick:
-        args.steps, args.repeats = 100, 2
-    results, failed = measure_in_children(Path(__file__).resolve(), args.cases.split(","), args.steps,
-                                          args.repeats)
-    print(f"Monolithic loop vs co-simulation, us per macro step; CPython {platform.python_version()}, "
-          f"load average {os.getloadavg()[0]:.2f} at the end\n")
+    p = case_parser(__doc__, 1000)
+    _, results, failed = measure_cases(p, argv, measure_case, Path(__file__).resolve(),
+                                       "smoke run: 100 steps x 2", steps=100, repeats=2)
+    print_header("Monolithic loop vs co-simulation, us per macro step")
     print(format_results(results))
-    for f in failed:
-        print(f"\nFAILED {f}")
+    print_failed(failed)
     return 1 if failed else 0
 
 
