@@ -402,10 +402,8 @@ def derived(res):  # noqa: C901
 
 def write_study_file(res, path: Path, wall_s: float):
     """The analysis as a study file of the numbers contract (command: re-run the case, re-analyse)."""
-    from datetime import datetime, timezone
     sys.path.insert(0, str(REPO))
-    from orchestrator.docdata import git_commit
-    commit = git_commit(REPO)
+    from orchestrator.docdata import write_study
     values = flatten(res)
     values.update(flatten(OBSERVED, "observed."))
     values.update(derived(res))
@@ -415,15 +413,12 @@ def write_study_file(res, path: Path, wall_s: float):
         for k in ("wall_time_s", "us_per_step", "steps", "real_time_factor"):
             if isinstance(sd.get(k), (int, float)):
                 values[f"run.{k}"] = sd[k]
-    doc = {"study": path.stem,
-           "command": ["tools/envisat_report.py", "--run", "--data", f"docs/data/{path.name}"],
-           "description": "the 20-day Envisat co-simulation (seed 001 sec. 4.4: ssp/envisat.ssp) and its "
-                          "analysis: mean field, decay times, spin-period growth, and the five gravity-gradient cases of sec. 3.4 "
-                          "(20 orbits each); 2-6 minutes (the 1.7e6 steps of the 20-day run, machine load)",
-           "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-           "commit": commit, "wall_s": round(wall_s, 1), "values": values}
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(doc, indent=1) + "\n")
+    write_study(path.stem, ["tools/envisat_report.py", "--run", "--data", f"docs/data/{path.name}"],
+                "the 20-day Envisat co-simulation (seed 001 sec. 4.4: ssp/envisat.ssp) and its "
+                "analysis: mean field, decay times, spin-period growth, and the five gravity-gradient cases of sec. 3.4 "
+                "(20 orbits each); 2-6 minutes (the 1.7e6 steps of the 20-day run, machine load)",
+                values, wall_s, path=path)
 
 
 def _fmt(v):

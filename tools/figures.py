@@ -35,7 +35,6 @@ import math
 import subprocess
 import sys
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +44,7 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "src"))
 
 from orchestrator import plots  # noqa: E402
-from orchestrator.docdata import git_commit  # noqa: E402
+from orchestrator.docdata import write_study  # noqa: E402
 from orchestrator.orbit_bands import orbit_stats, run_orbits  # noqa: E402
 from orchestrator.results_csv import read_columns, read_header  # noqa: E402
 
@@ -293,17 +292,13 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     wall = time.perf_counter() - t0
-    values["wall_s"] = round(wall, 1)
     values["reused_runs"] = bool(args.reuse)
-    data = {"study": Path(args.out).stem,
-            "command": ["tools/figures.py", "--out", args.out],
-            "description": "the papers' figures (seed 000 Figs 6, 8-15; seed 001 maps, Fig. 16, spin period): "
-                           "numbers quoted in docs/figures.md's captions, from full runs of sphere2d, ariane4, "
-                           "ariane5, envisat and the five gravity-gradient cases (19 min on the shared 2-core "
-                           "machine at load ~18, 7 min of CPU; ariane5 is most of it)",
-            "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-            "commit": git_commit(REPO), "wall_s": round(wall, 1), "values": values}
-    (REPO / args.out).write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
+    write_study(Path(args.out).stem, ["tools/figures.py", "--out", args.out],
+                "the papers' figures (seed 000 Figs 6, 8-15; seed 001 maps, Fig. 16, spin period): "
+                "numbers quoted in docs/figures.md's captions, from full runs of sphere2d, ariane4, "
+                "ariane5, envisat and the five gravity-gradient cases (19 min on the shared 2-core "
+                "machine at load ~18, 7 min of CPU; ariane5 is most of it)",
+                values, wall, path=REPO / args.out)
     print(f"{args.out}: {len(values)} values; {wall:.0f} s", flush=True)
     return 0
 

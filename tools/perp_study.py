@@ -22,10 +22,8 @@ description, generated_at, commit, wall_s, values) and the two PNGs.  Needs ``ma
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import json
 import math
-import re
 import subprocess
 import sys
 import time
@@ -244,8 +242,7 @@ def main(argv=None) -> int:
     k, c = loop_gains((20.0, 12.0, 700.0, 10.0, 6.0))["pointing"]
     values["pointing_loop_spectral_radius"] = spectral_radius(k, c, 1.0, 2.0)
     sys.path.insert(0, str(ROOT))
-    from orchestrator.docdata import git_commit
-    commit = git_commit(ROOT)
+    from orchestrator.docdata import write_study
     command = ["tools/perp_study.py", "--out", args.out]
     if args.figures != "docs/figures":
         command += ["--figures", args.figures]
@@ -253,20 +250,14 @@ def main(argv=None) -> int:
         command += ["--horizon", repr(args.horizon)]
     if args.no_runs:
         command += ["--no-runs"]
-    bad = [k for k in values if not re.fullmatch(r"[a-z0-9_.-]+", k)]
-    if bad:
-        raise SystemExit(f"error: data keys must match [a-z0-9_.-]+, got {bad}")
     wall = time.perf_counter() - t0
-    data = {"study": STUDY, "command": command,
-            "description": "configuration perpendicular vs parallel: the paper's 'divided by four' (dipole "
-                           "and exact loop), Fig. 3 null force, ariane4_perp against ariane4 to the goal "
-                           "(wall ~9 min on a shared 2-core machine, nearly all the two runs)",
-            "generated_at": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-            "commit": commit, "wall_s": round(wall, 1),
-            "values": {k: (float(v) if isinstance(v, (np.floating,)) else v) for k, v in values.items()}}
     out = ROOT / args.out
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(data, indent=2) + "\n")
+    write_study(STUDY, command,
+                "configuration perpendicular vs parallel: the paper's 'divided by four' (dipole "
+                "and exact loop), Fig. 3 null force, ariane4_perp against ariane4 to the goal "
+                "(wall ~9 min on a shared 2-core machine, nearly all the two runs)",
+                values, wall, path=out)    # (checks the keys, numpy scalars to Python's)
     print(f"wrote {out} ({wall:.0f} s)")
     return 0
 

@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import datetime
 import json
 import math
 import os
@@ -49,7 +48,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "src"))
 
-from orchestrator.docdata import git_commit  # noqa: E402
+from orchestrator.docdata import write_study  # noqa: E402
 from orchestrator.sweep.constraints import constraint_exprs  # noqa: E402
 from orchestrator.sweep.designs import Case, UsageError, grid_design, parse_param  # noqa: E402
 from orchestrator.sweep.executors import DaskExecutor, SerialExecutor, execute  # noqa: E402
@@ -193,8 +192,6 @@ def write_rows(rows, path: Path):
         w.writerows(rows)
 
 
-def commit() -> str:
-    return git_commit(REPO)
 
 
 def write_json(study, out, argv, description, values, t0):
@@ -205,12 +202,10 @@ def write_json(study, out, argv, description, values, t0):
         if isinstance(v, float) and not math.isfinite(v):
             v = None
         clean[k] = v
-    doc = {"study": study, "command": argv, "description": description,
-           "generated_at": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-           "commit": commit(), "wall_s": round(time.perf_counter() - t0, 1), "values": clean}
+    wall = time.perf_counter() - t0
     Path(out).parent.mkdir(parents=True, exist_ok=True)
-    Path(out).write_text(json.dumps(doc, indent=1, sort_keys=False) + "\n")
-    print(f"-> {out} ({doc['wall_s']} s)")
+    write_study(study, argv, description, clean, wall, path=out)
+    print(f"-> {out} ({wall:.1f} s)")
 
 
 def _plt():

@@ -28,7 +28,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -42,9 +41,6 @@ DEFAULT_HORIZON_S = 172800.0          # 2 days
 STUDY = "sensors"
 
 
-def git_commit() -> str:
-    from orchestrator.docdata import git_commit as commit_of
-    return commit_of(REPO)
 
 
 def run_case(case: str, out_dir: Path, horizon_s: float | None) -> dict:
@@ -234,13 +230,12 @@ def main(argv=None) -> int:
            "--out", str(args.out.resolve().relative_to(REPO)) if args.out.resolve().is_relative_to(REPO)
            else str(args.out)]
     what = "to |omega_t| <= 3 deg/s" if args.full else f"over {args.horizon_s / 86400.0:g} days"
-    data = {"study": study, "command": command,
-            "description": f"ariane4 and ariane4_<sensor> (seed 000 Table 1 pose sensors) {what}: stability, time to "
-                           f"threshold, Delta-V, invalid samples, FMU step cost (wall time of this run: wall_s)",
-            "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"), "commit": git_commit(),
-            "wall_s": round(wall, 1), "values": values}
+    from orchestrator.docdata import write_study
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
+    write_study(study, command,
+                f"ariane4 and ariane4_<sensor> (seed 000 Table 1 pose sensors) {what}: stability, time to "
+                f"threshold, Delta-V, invalid samples, FMU step cost (wall time of this run: wall_s)",
+                values, wall, path=args.out)
     if args.csv:
         fields = list(rows[0])
         with open(args.csv, "w", newline="") as f:

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
 from datetime import datetime, timezone
 from pathlib import Path
+
+from orchestrator.docdata import git_commit
 
 #: Fields of a row in the data file, in table order
 FIELDS = ("kind", "quantity", "paper", "like", "ours", "rel", "tol", "status", "explanation")
@@ -54,14 +55,6 @@ def _fmt(x):
     return str(x)
 
 
-def _commit(root):
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True,
-                              text=True, check=True).stdout.strip() or "unknown"
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 def study_doc(rows, figs, elapsed, md_path, command, root):
     """The rows, the figures (paths relative to the Markdown) and the run as a study file (dict)."""
     md_path = Path(md_path)
@@ -78,7 +71,7 @@ def study_doc(rows, figs, elapsed, md_path, command, root):
                            "from stored runs; the command's --run-full-cases first runs ariane4(_paper), "
                            "ariane5(_paper) and envisat to their ends, about 15 min in all, ariane5 most)",
             "generated_at": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-            "commit": _commit(root), "wall_s": round(elapsed, 1), "values": values}
+            "commit": git_commit(root), "wall_s": round(elapsed, 1), "values": values}
 
 
 def render_md(doc) -> str:
