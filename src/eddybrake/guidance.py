@@ -623,22 +623,19 @@ def guidance_errors(s: Sensed, coil_axis_C: Vec3, d: float, theta_d: float = 0.0
         k_C = quat_rotate(q_NC, _Z_N)                                      # eq 57 axis
         p_C = scale(eps_theta, k_C)
         d_C = scale(eps_theta_dot, k_C)
-    elif pointing_law == "vector" and theta_d == 0.0:
-        e = pointing_error_vector(u_r, m_hat)
-        e_dot = pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c)
-        eps_theta = norm(e)                                                # |e| = sin psi
-        eps_theta_dot = dot(e, e_dot) / eps_theta if eps_theta > 0.0 else 0.0   # d|e|/dt
-        p_C = quat_rotate(q_NC, e)
-        d_C = quat_rotate(q_NC, e_dot)
-    elif pointing_law == "vector":                     # at theta_d: toward m_d, 0 < theta_d <= pi/2
-        if not (0.0 < theta_d <= 0.5 * pi):
+    elif pointing_law == "vector":
+        # the axis the coil is pointed at: the line of sight (theta_d = 0), else m_d at theta_d
+        if theta_d == 0.0:
+            m_d, m_d_dot = u_r, u_r_dot
+        elif 0.0 < theta_d <= 0.5 * pi:
+            m_d, m_d_dot = desired_coil_axis(u_r, u_r_dot, r_c, v_c, theta_d)
+        else:
             raise ValueError("desired_angle_rad must be in [0, pi/2] rad with pointing_law "
                              f"'vector' (a cone half-angle), got {theta_d}")
-        m_d, m_d_dot = desired_coil_axis(u_r, u_r_dot, r_c, v_c, theta_d)
         e = pointing_error_vector(m_d, m_hat)                              # m_hat x m_d
         e_dot = pointing_error_rate_vector(m_d, m_d_dot, m_hat, omega_c)
-        eps_theta = norm(e)                                                # sin angle(m_hat, m_d)
-        eps_theta_dot = dot(e, e_dot) / eps_theta if eps_theta > 0.0 else 0.0
+        eps_theta = norm(e)                                                # |e| = sin angle(m_hat, m_d)
+        eps_theta_dot = dot(e, e_dot) / eps_theta if eps_theta > 0.0 else 0.0   # d|e|/dt
         p_C = quat_rotate(q_NC, e)
         d_C = quat_rotate(q_NC, e_dot)
     else:

@@ -251,18 +251,12 @@ static int guidance_errors(const sensed_t *s, vec3 coil_axis_C, double d, double
         p_C = v3_scale(eps_theta, k_C);
         d_C = v3_scale(eps_theta_dot, k_C);
     }
-    else if (theta_d == 0.0) {   /* LAW_VECTOR */
-        vec3 e = pointing_error_vector(u_r, m_hat);
-        vec3 e_dot = pointing_error_rate_vector(u_r, u_r_dot, m_hat, omega_c);
-        eps_theta = v3_norm(e);
-        eps_theta_dot = eps_theta > 0.0 ? v3_dot(e, e_dot) / eps_theta : 0.0;
-        p_C = quat_rotate(q_NC, e);
-        d_C = quat_rotate(q_NC, e_dot);
-    }
-    else {   /* LAW_VECTOR toward m_d: 0 < theta_d <= pi/2 by the parameter check */
-        vec3 m_d, m_d_dot;
-        status = desired_coil_axis(u_r, u_r_dot, s->r_CN_N, s->v_CN_N, theta_d, &m_d, &m_d_dot);
-        if (status) return status;
+    else {   /* LAW_VECTOR toward the line of sight (theta_d = 0) or m_d (0 < theta_d <= pi/2 by the parameter check) */
+        vec3 m_d = u_r, m_d_dot = u_r_dot;
+        if (theta_d != 0.0) {
+            status = desired_coil_axis(u_r, u_r_dot, s->r_CN_N, s->v_CN_N, theta_d, &m_d, &m_d_dot);
+            if (status) return status;
+        }
         vec3 e = pointing_error_vector(m_d, m_hat);
         vec3 e_dot = pointing_error_rate_vector(m_d, m_d_dot, m_hat, omega_c);
         eps_theta = v3_norm(e);
