@@ -16,7 +16,7 @@ import math
 from functools import lru_cache
 
 from eddybrake import orbit
-from eddybrake.vec import cross, dcm_to_quat, dot, norm, quat_mul, quat_rotate, quat_rotate_inv, scale, sub, unit
+from eddybrake.vec import add, cross, dcm_to_quat, dot, norm, quat_mul, quat_rotate, quat_rotate_inv, scale, sub, unit
 
 DEG = math.pi / 180.0
 MU = orbit.MU_EARTH
@@ -152,8 +152,8 @@ def chaser_formation(r_t, v_t, d: float, formation="along-track"):
     e = tuple(f[0] * R[k] + f[1] * T[k] + f[2] * N[k] for k in range(3))
     dr = scale(d, e)
     omega = scale(1.0 / dot(r_t, r_t), cross(r_t, v_t))
-    r_c = tuple(a + b for a, b in zip(r_t, dr))
-    v_c = tuple(a + b for a, b in zip(v_t, cross(omega, dr)))
+    r_c = add(r_t, dr)
+    v_c = add(v_t, cross(omega, dr))
     return r_c, v_c
 
 
